@@ -1,0 +1,89 @@
+"""The ``quadsmc`` command line."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from .errors import QuadsmcError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="quadsmc: robust control of quadrotor UAVs (thesis ASMC and beyond).",
+                  pretty_exceptions_enable=False)
+out_console = Console()
+err_console = Console(stderr=True)
+
+
+def _fail(msg: str) -> None:
+    err_console.print(f"[bold red]error:[/] {msg}", highlight=False, soft_wrap=True)
+    raise typer.Exit(2)
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        if v != v:
+            return "nan"
+        if v == float("inf"):
+            return "never"
+        return f"{v:.4g}"
+    return str(v)
+
+
+@app.command()
+def run(
+    scenario: Annotated[str, typer.Argument(help="packaged scenario name or a TOML file")],
+    mode: Annotated[Optional[str], typer.Option(help="ideal | physical")] = None,
+    set_: Annotated[Optional[list[str]], typer.Option("--set", help="override, e.g. params.m=0.6")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
+) -> None:
+    """Run a scenario: writes trajectory.csv and metrics.json (one folder per case)."""
+    from .runs import run_scenario
+    try:
+        summary = run_scenario(scenario, sets=set_ or [], mode=mode, out=out)
+    except QuadsmcError as err:
+        _fail(str(err))
+    table = Table(title=f"{summary['scenario']} ({summary['mode']} mode)")
+    for col in ("case", "status", "t_end", "z_ts[s]", "z_os[%]", "ex[m]", "ey[m]",
+                "epsi[rad]", "U1max[N]"):
+        table.add_column(col)
+    for c in summary["cases"]:
+        ch = c["channels"]
+        g = lambda k, m: ch.get(k, {}).get(m)  # noqa: E731
+        table.add_row(c["case"], c["status"], _fmt(c["t_end"]), _fmt(g("z", "settling_time")),
+                      _fmt(g("z", "overshoot")), _fmt(g("x", "max_abs_error")),
+                      _fmt(g("y", "max_abs_error")), _fmt(g("psi", "max_abs_error")),
+                      _fmt(c["peaks"]["U1_max"]))
+    out_console.print(table)
+    out_console.print(f"z_ts: 2 % settling time, z_os: overshoot, e*: max |error| after "
+                      f"t = {summary['t_from']} s; written to {summary['out']}")
+
+
+@app.command()
+def scenarios() -> None:
+    """List the packaged scenarios."""
+    from .scenarios import list_packaged
+    table = Table(title="packaged scenarios")
+    table.add_column("name")
+    table.add_column("description")
+    for name, desc in list_packaged().items():
+        table.add_row(name, desc)
+    out_console.print(table)
+
+
+def main() -> None:
+    try:
+        app()
+    except QuadsmcError as err:  # pragma: no cover - commands catch their own
+        err_console.print(f"error: {err}")
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,45 @@
+"""Disturbance schedules (3.37): steps on the roll, pitch, yaw and z channels.
+
+A step of the given size acts on each channel for t0 <= t < t1, as an
+acceleration [rad/s^2, m/s^2] added to the model.  The thesis's wind
+(section 5.2) is +-1.8 from 5 s to 15 s on all four channels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from .jit import jitable
+
+D_T0, D_T1, D_PHI, D_THETA, D_PSI, D_Z = range(6)
+N_DIST = 6
+
+
+@jitable
+def dist_eval(D, t):
+    """(d_phi, d_theta, d_psi, d_z) at time ``t``."""
+    if D[D_T0] <= t < D[D_T1]:
+        return D[D_PHI], D[D_THETA], D[D_PSI], D[D_Z]
+    return 0.0, 0.0, 0.0, 0.0
+
+
+class StepDisturbance(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    t0: float = Field(5.0, ge=0, allow_inf_nan=False)
+    t1: float = Field(15.0, ge=0, allow_inf_nan=False)
+    phi: float = Field(0.0, allow_inf_nan=False)
+    theta: float = Field(0.0, allow_inf_nan=False)
+    psi: float = Field(0.0, allow_inf_nan=False)
+    z: float = Field(0.0, allow_inf_nan=False)
+
+    def to_array(self) -> np.ndarray:
+        return np.array([self.t0, self.t1, self.phi, self.theta, self.psi, self.z])
+
+    @classmethod
+    def wind(cls, size: float, t0: float = 5.0, t1: float = 15.0) -> "StepDisturbance":
+        """The thesis's step wind: ``size`` on all four channels."""
+        return cls(t0=t0, t1=t1, phi=size, theta=size, psi=size, z=size)
+
+
+NO_DISTURBANCE = StepDisturbance(t0=0.0, t1=0.0)

@@ -1,0 +1,180 @@
+"""Rigid-body dynamics as pure functions.
+
+The ``*_rhs`` functions are the compiled kernel's building blocks: scalar
+float arithmetic writing the derivative into ``out`` (no allocation).  The
+``*_dynamics`` wrappers are the public ``f(t, x, u, p) -> dx/dt`` form.
+
+Disturbances (3.37) enter as accelerations: ``dist = (d_phi, d_theta, d_psi,
+d_z)`` in rad/s^2 (body axes for the Newton-Euler model) and m/s^2.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..jit import jitable
+from ..params import (A_G, A_GC, A_GK, A_IM, A_IXX, A_IYY, A_IZZ, A_M, Airframe)
+from ..state import (DPHI, DPSI, DTHETA, DX, DY, DZ, NE_P, NE_PHI, NE_PSI, NE_Q,
+                     NE_R, NE_THETA, NE_U, NE_V, NE_W, NE_X, NE_Y, NE_Z, NX, PHI,
+                     PSI, THETA, W1, X, Y, Z, MODEL_REDUCED, MODEL_CODES)
+
+
+@jitable
+def ground_force(z, vx, vy, vz, P):
+    """Landing-gear force (3.14-3.15) in the world frame, the ground at z = 0:
+    a spring-damper that only pushes, with viscous friction while in contact."""
+    if z >= 0.0:
+        return 0.0, 0.0, 0.0
+    fz = -P[A_GK] * z - P[A_GC] * vz
+    if fz < 0.0:
+        fz = 0.0
+    return -P[A_GC] * vx, -P[A_GC] * vy, fz
+
+
+@jitable
+def reduced_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out):
+    """The thesis's reduced model (3.26)-(3.31), z up, into ``out[0:12]``."""
+    m, g = P[A_M], P[A_G]
+    Ixx, Iyy, Izz, Im = P[A_IXX], P[A_IYY], P[A_IZZ], P[A_IM]
+    dphi, dtheta, dpsi = x[DPHI], x[DTHETA], x[DPSI]
+    cphi, sphi = math.cos(x[PHI]), math.sin(x[PHI])
+    cth, sth = math.cos(x[THETA]), math.sin(x[THETA])
+    cpsi, spsi = math.cos(x[PSI]), math.sin(x[PSI])
+    out[PHI] = dphi
+    out[DPHI] = (Iyy - Izz) / Ixx * dtheta * dpsi + dtheta * Im / Ixx * Om + U2 / Ixx + d_phi
+    out[THETA] = dtheta
+    out[DTHETA] = (Izz - Ixx) / Iyy * dphi * dpsi - dphi * Im / Iyy * Om + U3 / Iyy + d_theta
+    out[PSI] = dpsi
+    out[DPSI] = (Ixx - Iyy) / Izz * dphi * dtheta + U4 / Izz + d_psi
+    gx, gy, gz = 0.0, 0.0, 0.0
+    if ground:
+        gx, gy, gz = ground_force(x[Z], x[DX], x[DY], x[DZ], P)
+    a = U1 / m
+    out[Z] = x[DZ]
+    out[DZ] = -g + cphi * cth * a + d_z + gz / m
+    out[X] = x[DX]
+    out[DX] = a * (cphi * sth * cpsi + sphi * spsi) + gx / m
+    out[Y] = x[DY]
+    out[DY] = a * (cphi * sth * spsi - sphi * cpsi) + gy / m
+
+
+@jitable
+def rotation(phi, theta, psi):
+    """Entries of R = Rz(psi) Ry(theta) Rx(phi), the matrix of (3.23), row major."""
+    cphi, sphi = math.cos(phi), math.sin(phi)
+    cth, sth = math.cos(theta), math.sin(theta)
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    return (cth * cpsi, sphi * sth * cpsi - cphi * spsi, cphi * sth * cpsi + sphi * spsi,
+            cth * spsi, sphi * sth * spsi + cphi * cpsi, cphi * sth * spsi - sphi * cpsi,
+            -sth, sphi * cth, cphi * cth)
+
+
+@jitable
+def euler_rates(phi, theta, p, q, r):
+    """Euler-angle rates from body rates, (3.22)."""
+    cphi, sphi = math.cos(phi), math.sin(phi)
+    cth, tth = math.cos(theta), math.tan(theta)
+    return (p + sphi * tth * q + cphi * tth * r,
+            cphi * q - sphi * r,
+            (sphi * q + cphi * r) / cth)
+
+
+@jitable
+def newton_euler_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out):
+    """Newton-Euler model (3.8)-(3.23) into ``out[0:12]``.
+
+    Body-frame translation (3.8, 3.17) with the propeller force (3.12), weight
+    (3.13) and landing gear (3.14); rotation (3.9, 3.18) with the torques of
+    (3.32) and the rotor gyroscopic term (Im q Omega, -Im p Omega, 0), the
+    signs of (3.26)-(3.27); navigation equations (3.19)-(3.23).
+    """
+    m, g = P[A_M], P[A_G]
+    Ixx, Iyy, Izz, Im = P[A_IXX], P[A_IYY], P[A_IZZ], P[A_IM]
+    u, v, w = x[NE_U], x[NE_V], x[NE_W]
+    p, q, r = x[NE_P], x[NE_Q], x[NE_R]
+    phi, theta = x[NE_PHI], x[NE_THETA]
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = rotation(phi, theta, x[NE_PSI])
+    vx = r11 * u + r12 * v + r13 * w
+    vy = r21 * u + r22 * v + r23 * w
+    vz = r31 * u + r32 * v + r33 * w
+    out[NE_X], out[NE_Y], out[NE_Z] = vx, vy, vz
+    # world-frame specific forces other than thrust: gravity, ground, d_z
+    fx, fy, fz = 0.0, 0.0, 0.0
+    if ground:
+        fx, fy, fz = ground_force(x[NE_Z], vx, vy, vz, P)
+    ax, ay, az = fx / m, fy / m, fz / m - g + d_z
+    # R^T a_world + thrust/m - omega x v_b
+    out[NE_U] = r * v - q * w + r11 * ax + r21 * ay + r31 * az
+    out[NE_V] = p * w - r * u + r12 * ax + r22 * ay + r32 * az
+    out[NE_W] = q * u - p * v + r13 * ax + r23 * ay + r33 * az + U1 / m
+    dphi, dth, dpsi = euler_rates(phi, theta, p, q, r)
+    out[NE_PHI], out[NE_THETA], out[NE_PSI] = dphi, dth, dpsi
+    out[NE_P] = ((Iyy - Izz) * q * r + Im * q * Om + U2) / Ixx + d_phi
+    out[NE_Q] = ((Izz - Ixx) * p * r - Im * p * Om + U3) / Iyy + d_theta
+    out[NE_R] = ((Ixx - Iyy) * p * q + U4) / Izz + d_psi
+
+
+@jitable
+def plant_rhs(model, x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out):
+    if model == MODEL_REDUCED:
+        reduced_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out)
+    else:
+        newton_euler_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out)
+
+
+@jitable
+def observe_into(model, x, obs):
+    """The controller's view of a state, in the thesis order (3.34)."""
+    if model == MODEL_REDUCED:
+        for i in range(12):
+            obs[i] = x[i]
+        return
+    phi, theta, psi = x[NE_PHI], x[NE_THETA], x[NE_PSI]
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = rotation(phi, theta, psi)
+    u, v, w = x[NE_U], x[NE_V], x[NE_W]
+    dphi, dth, dpsi = euler_rates(phi, theta, x[NE_P], x[NE_Q], x[NE_R])
+    obs[PHI], obs[DPHI] = phi, dphi
+    obs[THETA], obs[DTHETA] = theta, dth
+    obs[PSI], obs[DPSI] = psi, dpsi
+    obs[Z], obs[DZ] = x[NE_Z], r31 * u + r32 * v + r33 * w
+    obs[X], obs[DX] = x[NE_X], r11 * u + r12 * v + r13 * w
+    obs[Y], obs[DY] = x[NE_Y], r21 * u + r22 * v + r23 * w
+
+
+# --- public pure-function API -------------------------------------------------
+
+def _dynamics(model: int, t, x, u, p: Airframe, dist, ground):
+    x = np.asarray(x, dtype=np.float64)
+    out = np.zeros(NX)
+    w = x[W1:W1 + 4]
+    om = -w[0] + w[1] - w[2] + w[3]
+    d = (0.0, 0.0, 0.0, 0.0) if dist is None else tuple(map(float, dist))
+    plant_rhs(model, x, *map(float, u), om, p.to_array(), *d, bool(ground), out)
+    return out
+
+
+def reduced_dynamics(t, x, u, p: Airframe, dist=None, ground=False) -> np.ndarray:
+    """dx/dt of the reduced model (3.26-3.31) for U = ``u`` = [U1..U4].
+
+    The rotor gyroscopic term uses Omega from the rotor slots of ``x``; the
+    rotor slots' own derivatives are zero here (the actuator owns them)."""
+    return _dynamics(MODEL_CODES["reduced"], t, x, u, p, dist, ground)
+
+
+def newton_euler_dynamics(t, x, u, p: Airframe, dist=None, ground=True) -> np.ndarray:
+    """dx/dt of the Newton-Euler model (3.8-3.23) for U = ``u`` = [U1..U4]."""
+    return _dynamics(MODEL_CODES["newton-euler"], t, x, u, p, dist, ground)
+
+
+def observe(model: str, x) -> np.ndarray:
+    """The thesis-order observation (3.34) of a state of ``model``."""
+    obs = np.zeros(12)
+    observe_into(MODEL_CODES[model], np.asarray(x, dtype=np.float64), obs)
+    return obs
+
+
+def rotation_matrix(phi, theta, psi) -> np.ndarray:
+    """R_WB = Rz(psi) Ry(theta) Rx(phi) (3.23)."""
+    return np.array(rotation(phi, theta, psi)).reshape(3, 3)

@@ -1,0 +1,137 @@
+"""Frozen, validated parameter sets with units, and their presets.
+
+* :class:`Airframe` - the vehicle: Table 5.1 or Appendix B of the thesis, plus
+  the numbers the thesis does not give (rotor limit, motor lag, ground).
+* :class:`Gains` - sliding-surface slopes, adaptation gains and switching
+  gains per channel, in the channel order of :data:`quadsmc.state.CHANNELS`.
+
+Each becomes a flat float array for the compiled kernel (``to_array``); the
+slot indices are the ``A_*`` and ``G_*`` constants below.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from .errors import QuadsmcError
+from .state import CHANNELS, N_CH
+
+Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class Airframe(_Frozen):
+    """Quadrotor parameters (SI units)."""
+
+    m: Pos = Field(0.5, description="mass [kg]")
+    L: Pos = Field(0.23, description="arm length [m]")
+    b: Pos = Field(3.13e-5, description="thrust coefficient [N s^2]")
+    d: Pos = Field(7.5e-7, description="drag (yaw) coefficient [N m s^2]")
+    Im: NonNeg = Field(6e-5, description="rotor inertia [kg m^2]")
+    Ixx: Pos = Field(7.5e-3, description="inertia about body x [kg m^2]")
+    Iyy: Pos = Field(7.5e-3, description="inertia about body y [kg m^2]")
+    Izz: Pos = Field(1.3e-2, description="inertia about body z [kg m^2]")
+    g: Pos = Field(9.8, description="gravity [m/s^2]")
+    w_max: Pos = Field(920.0, description="rotor speed limit [rad/s] (Appendix B's 920)")
+    motor_tau: NonNeg = Field(0.02, description="first-order motor time constant [s] (physical mode)")
+    ground_k: Pos = Field(5000.0, description="ground contact stiffness [N/m] (3.14)")
+    ground_c: NonNeg = Field(50.0, description="ground contact damping [N s/m]")
+
+    def to_array(self) -> np.ndarray:
+        return np.array([getattr(self, f) for f in AIRFRAME_FIELDS], dtype=np.float64)
+
+
+AIRFRAME_FIELDS = tuple(Airframe.model_fields)
+(A_M, A_L, A_B, A_D, A_IM, A_IXX, A_IYY, A_IZZ, A_G, A_WMAX, A_TAU,
+ A_GK, A_GC) = range(len(AIRFRAME_FIELDS))
+N_AIRFRAME = len(AIRFRAME_FIELDS)
+
+AIRFRAME_PRESETS: dict[str, dict[str, float]] = {
+    # Table 5.1 (Nadda & Swarup, 2018)
+    "thesis-table-5.1": dict(m=0.5, L=0.23, b=3.13e-5, d=7.5e-7, Im=6e-5,
+                             Ixx=7.5e-3, Iyy=7.5e-3, Izz=1.3e-2, g=9.8),
+    # the numbers inside the Appendix B code
+    "thesis-appendix": dict(m=0.6, L=0.5, b=2.9842e-5, d=3.232e-7, Im=2.8385e-5,
+                            Ixx=3.8278e-3, Iyy=3.8278e-3, Izz=7.6566e-3, g=9.81),
+}
+
+
+def _channel_dict(default: float | dict[str, float]):
+    return Field(default_factory=lambda: dict.fromkeys(CHANNELS, default)
+                 if not isinstance(default, dict) else dict(default))
+
+
+class Gains(_Frozen):
+    """Controller gains per channel (phi, theta, psi, z, x, y).
+
+    lam: slope of the PD sliding surface s = lam e + de (4.3) [1/s]
+    beta: adaptation gain of dGamma/dt = |s|/beta (4.13) or Gamma = |s|/beta
+    K: fixed switching gain of classical SMC (4.8)
+    eps: boundary-layer width of tanh(s/eps) (the thesis uses tanh(s): eps = 1)
+    gamma0: initial adaptive gain
+    gamma_max: upper bound of the adaptive gain (inf: unbounded, as in the thesis)
+    """
+
+    lam: dict[str, Pos] = _channel_dict(
+        {"phi": 37.0, "theta": 37.0, "psi": 10.0, "z": 30.0, "x": 6.0, "y": 6.0})
+    beta: dict[str, Pos] = _channel_dict(
+        {"phi": 0.15, "theta": 0.45, "psi": 0.015, "z": 0.015, "x": 0.015, "y": 0.015})
+    K: dict[str, NonNeg] = _channel_dict(
+        {"phi": 3.0, "theta": 3.0, "psi": 3.0, "z": 3.0, "x": 1.0, "y": 1.0})
+    eps: dict[str, Pos] = _channel_dict(1.0)
+    gamma0: dict[str, NonNeg] = _channel_dict(0.0)
+    gamma_max: dict[str, Annotated[float, Field(gt=0)]] = _channel_dict(float("inf"))
+
+    def model_post_init(self, _ctx) -> None:
+        for name in ("lam", "beta", "K", "eps", "gamma0", "gamma_max"):
+            extra = set(getattr(self, name)) - set(CHANNELS)
+            if extra:
+                raise QuadsmcError(f"gains.{name}.{sorted(extra)[0]}: unknown channel; "
+                                   f"allowed: {', '.join(CHANNELS)}")
+
+    def vector(self, name: str) -> np.ndarray:
+        d = getattr(self, name)
+        default = Gains.model_fields[name].default_factory()
+        return np.array([d.get(c, default[c]) for c in CHANNELS], dtype=np.float64)
+
+
+GAIN_PRESETS: dict[str, dict] = {
+    # Table 5.2: lambda1..6 and beta1..6 mapped to phi, theta, psi, z, x, y as
+    # in Appendix B (lambda3 = 10 is yaw, lambda4 = 30 altitude).
+    "thesis-table-5.2": {
+        "lam": {"phi": 37.0, "theta": 37.0, "psi": 10.0, "z": 30.0, "x": 6.0, "y": 6.0},
+        "beta": {"phi": 0.15, "theta": 0.45, "psi": 0.015, "z": 0.015, "x": 0.015, "y": 0.015},
+    },
+}
+
+
+def airframe(preset: str = "thesis-table-5.1", **overrides: float) -> Airframe:
+    """A preset airframe with overrides (validated)."""
+    if preset not in AIRFRAME_PRESETS:
+        raise QuadsmcError(f"params.preset = {preset!r}: unknown; allowed: "
+                           f"{', '.join(AIRFRAME_PRESETS)}")
+    return Airframe(**{**AIRFRAME_PRESETS[preset], **overrides})
+
+
+def gains(preset: str = "thesis-table-5.2", **overrides) -> Gains:
+    """A preset gain set, each override merged channel by channel."""
+    if preset not in GAIN_PRESETS:
+        raise QuadsmcError(f"controller.gains = {preset!r}: unknown; allowed: "
+                           f"{', '.join(GAIN_PRESETS)}")
+    base = {k: dict(v) for k, v in GAIN_PRESETS[preset].items()}
+    for key, val in overrides.items():
+        if isinstance(val, dict):
+            base[key] = {**base.get(key, {}), **val}
+        else:  # one number for every channel
+            base[key] = dict.fromkeys(CHANNELS, val)
+    return Gains(**base)
+
+
+assert N_CH == len(CHANNELS)

@@ -1,0 +1,1 @@
+"""Simulation: RK4, the batched kernel, the runner and typed results."""

@@ -1,0 +1,185 @@
+"""The compiled batched kernel: plant + controller + RK4 over many vehicles.
+
+One source for every run: a single flight is a batch of one, and
+``simulate_batch.py_func`` is the plain-Python reference of the same
+arithmetic (every helper is ``register_jitable``).
+
+Time stepping: fixed-step classical RK4 on the plant; the controller runs every
+``ctrl_every`` plant steps and its output is held (zero-order hold); the
+disturbance is evaluated at each RK4 stage time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..control.asmc import control_update
+from ..control.layout import I_GAMMA, I_PHI_REF, I_S, N_INFO, N_S
+from ..disturbance import dist_eval
+from ..jit import jitable, njit, prange
+from ..model.dynamics import observe_into, plant_rhs
+from ..model.rotors import clamped_speed, mix, unmix_squared
+from ..params import A_B, A_D, A_L, A_TAU, A_WMAX
+from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
+from ..state import (DPHI, DPSI, DTHETA, DX, DY, DZ, NX, PHI, PSI, THETA, W1,
+                     X, Y, Z)
+from .layout import (ACT_IDEAL, CFG_ACTUATOR, CFG_CTRL, CFG_GROUND, CFG_LAW,
+                     CFG_MODEL, CFG_SATURATE, CFG_SWITCH, DIVERGED, E_MAX_POS,
+                     E_MAX_TILT, E_MAX_VEL, FINISHED, LEFT_ENVELOPE, N_COL)
+
+
+@jitable
+def actuator_rhs(model, act, x, cmd, P, t, D, ground, out):
+    """Plant derivative with the actuator: ideal (U applied as commanded) or
+    rotors (U from the rotor speeds; first-order motor lag towards ``cmd``)."""
+    d_phi, d_theta, d_psi, d_z = dist_eval(D, t)
+    if act == ACT_IDEAL:
+        U1, U2, U3, U4 = cmd[0], cmd[1], cmd[2], cmd[3]
+        Om = -x[W1] + x[W1 + 1] - x[W1 + 2] + x[W1 + 3]
+        for i in range(4):
+            out[W1 + i] = 0.0
+    else:
+        U1, U2, U3, U4, Om = mix(x[W1], x[W1 + 1], x[W1 + 2], x[W1 + 3],
+                                 P[A_B], P[A_D], P[A_L])
+        tau = P[A_TAU]
+        for i in range(4):
+            out[W1 + i] = (cmd[i] - x[W1 + i]) / tau if tau > 0.0 else 0.0
+    plant_rhs(model, x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out)
+
+
+@jitable
+def rk4_step(model, act, x, cmd, P, t, dt, D, ground, k1, k2, k3, k4, xt):
+    """One classical RK4 step of ``x`` in place."""
+    n = x.shape[0]
+    actuator_rhs(model, act, x, cmd, P, t, D, ground, k1)
+    for i in range(n):
+        xt[i] = x[i] + 0.5 * dt * k1[i]
+    actuator_rhs(model, act, xt, cmd, P, t + 0.5 * dt, D, ground, k2)
+    for i in range(n):
+        xt[i] = x[i] + 0.5 * dt * k2[i]
+    actuator_rhs(model, act, xt, cmd, P, t + 0.5 * dt, D, ground, k3)
+    for i in range(n):
+        xt[i] = x[i] + dt * k3[i]
+    actuator_rhs(model, act, xt, cmd, P, t + dt, D, ground, k4)
+    for i in range(n):
+        x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@jitable
+def command_actuator(act, saturate, u, P, x, cmd):
+    """Controller output U -> actuator command: U itself (ideal; optionally
+    boxed by 4.24-4.27, with L in the torque limits) or rotor speeds from the
+    inverse mixer clamped to [0, w_max] (rotors).  In ideal mode the rotor
+    slots of ``x`` take the speeds the command implies (for Omega and logs)."""
+    b, d, L, wmax = P[A_B], P[A_D], P[A_L], P[A_WMAX]
+    U1, U2, U3, U4 = u[0], u[1], u[2], u[3]
+    if act == ACT_IDEAL:
+        if saturate:
+            t = b * wmax * wmax
+            U1 = min(max(U1, 0.0), 4.0 * t)
+            U2 = min(max(U2, -L * t), L * t)
+            U3 = min(max(U3, -L * t), L * t)
+            U4 = min(max(U4, -2.0 * d * wmax * wmax), 2.0 * d * wmax * wmax)
+        cmd[0], cmd[1], cmd[2], cmd[3] = U1, U2, U3, U4
+        s1, s2, s3, s4 = unmix_squared(U1, U2, U3, U4, b, d, L)
+        x[W1] = clamped_speed(s1, math.inf)
+        x[W1 + 1] = clamped_speed(s2, math.inf)
+        x[W1 + 2] = clamped_speed(s3, math.inf)
+        x[W1 + 3] = clamped_speed(s4, math.inf)
+    else:
+        s1, s2, s3, s4 = unmix_squared(U1, U2, U3, U4, b, d, L)
+        cmd[0] = clamped_speed(s1, wmax)
+        cmd[1] = clamped_speed(s2, wmax)
+        cmd[2] = clamped_speed(s3, wmax)
+        cmd[3] = clamped_speed(s4, wmax)
+        if P[A_TAU] <= 0.0:
+            for i in range(4):
+                x[W1 + i] = cmd[i]
+
+
+@jitable
+def check_status(obs, x, env):
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return DIVERGED
+    if abs(obs[PHI]) > env[E_MAX_TILT] or abs(obs[THETA]) > env[E_MAX_TILT]:
+        return LEFT_ENVELOPE
+    if max(abs(obs[X]), abs(obs[Y]), abs(obs[Z])) > env[E_MAX_POS]:
+        return LEFT_ENVELOPE
+    if max(abs(obs[DX]), abs(obs[DY]), abs(obs[DZ])) > env[E_MAX_VEL]:
+        return LEFT_ENVELOPE
+    return FINISHED
+
+
+@jitable
+def write_row(row, t, obs, x, u, R, act, cmd, P):
+    row[0] = t
+    row[1], row[2], row[3] = obs[X], obs[Y], obs[Z]
+    row[4], row[5], row[6] = obs[PHI], obs[THETA], obs[PSI]
+    row[7], row[8], row[9] = obs[DX], obs[DY], obs[DZ]
+    row[10], row[11], row[12] = obs[DPHI], obs[DTHETA], obs[DPSI]
+    for i in range(4):
+        row[13 + i] = u[i]
+        row[17 + i] = x[W1 + i]
+    row[21] = ref_eval(R, REF_X, t)[0]
+    row[22] = ref_eval(R, REF_Y, t)[0]
+    row[23] = ref_eval(R, REF_Z, t)[0]
+    row[24] = u[4 + I_PHI_REF]
+    row[25] = u[4 + I_PHI_REF + 2]
+    row[26] = ref_eval(R, REF_PSI, t)[0]
+    for k in range(6):
+        row[27 + k] = u[4 + I_GAMMA + k]
+        row[33 + k] = u[4 + I_S + k]
+    if act == ACT_IDEAL:
+        for i in range(4):
+            row[39 + i] = cmd[i]
+    else:
+        U1, U2, U3, U4, _ = mix(x[W1], x[W1 + 1], x[W1 + 2], x[W1 + 3], P[A_B], P[A_D], P[A_L])
+        row[39], row[40], row[41], row[42] = U1, U2, U3, U4
+
+
+@njit(cache=True, parallel=True)
+def simulate_batch(x0, P, C, R, D, cfg, env, dt, n_steps, ctrl_every, log_every,
+                   log, status, n_valid):
+    """Simulate ``x0.shape[0]`` vehicles for ``n_steps`` RK4 steps of ``dt``.
+
+    Writes ``log[i, j]`` (row j = step j * log_every) until vehicle i stops,
+    ``status[i]`` and ``n_valid[i]`` (rows written, all valid)."""
+    n = x0.shape[0]
+    n_log = log.shape[1]
+    for i in prange(n):
+        x = x0[i].copy()
+        obs = np.zeros(12)
+        cs = np.zeros(N_S)
+        u = np.zeros(4 + N_INFO)
+        cmd = np.zeros(4)
+        k1, k2, k3, k4, xt = (np.zeros(NX), np.zeros(NX), np.zeros(NX),
+                              np.zeros(NX), np.zeros(NX))
+        model, act, ground = cfg[i, CFG_MODEL], cfg[i, CFG_ACTUATOR], cfg[i, CFG_GROUND] != 0
+        kind, law, sw, sat = cfg[i, CFG_CTRL], cfg[i, CFG_LAW], cfg[i, CFG_SWITCH], cfg[i, CFG_SATURATE]
+        dtc = dt * ctrl_every
+        st = FINISHED
+        rows = 0
+        for step in range(n_steps + 1):
+            t = step * dt
+            observe_into(model, x, obs)
+            st = check_status(obs, x, env)
+            if st != FINISHED:
+                break
+            if step % ctrl_every == 0:
+                Om = -x[W1] + x[W1 + 1] - x[W1 + 2] + x[W1 + 3]
+                control_update(kind, t, dtc, obs, Om, R[i], C[i], law, sw, cs, u)
+                command_actuator(act, sat, u, P[i], x, cmd)
+            if log_every > 0 and step % log_every == 0 and rows < n_log:
+                write_row(log[i, rows], t, obs, x, u, R[i], act, cmd, P[i])
+                rows += 1
+            if step == n_steps:
+                break
+            rk4_step(model, act, x, cmd, P[i], t, dt, D[i], ground, k1, k2, k3, k4, xt)
+        status[i] = st
+        n_valid[i] = rows
+
+
+N_COL_KERNEL = N_COL
