@@ -66,6 +66,36 @@ def run(
 
 
 @app.command()
+def reproduce(
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("quadsmc-out/reproduce"),
+    quick: Annotated[bool, typer.Option(help="short horizons (for tests)")] = False,
+) -> None:
+    """Run every thesis scenario in ideal and physical mode; write the figures,
+    claims.json / claims.md (C1-C12 measured and judged) and metrics.csv."""
+    from .report.reproduce import MODES, reproduce as run_reproduce
+    try:
+        res = run_reproduce(out, quick=quick)
+    except QuadsmcError as err:
+        _fail(str(err))
+    table = Table(title="the thesis's claims, measured")
+    table.add_column("id")
+    table.add_column("claim")
+    for m in MODES:
+        table.add_column(f"{m}: measured")
+        table.add_column(m)
+    colour = {"holds": "green", "does not hold": "red"}
+    for c in res["claims"]:
+        cells = []
+        for m in MODES:
+            e = c["modes"][m]
+            cells += [e["value"], f"[{colour.get(e['verdict'], 'yellow')}]{e['verdict']}[/]"]
+        table.add_row(c["id"], c["claim"], *cells)
+    out_console.print(table)
+    out_console.print(f"{res['figures']} figures, claims.json, claims.md, metrics.csv in "
+                      f"{res['out']} ({res['total_s']:.1f} s, simulation {res['sim_s']:.1f} s)")
+
+
+@app.command()
 def scenarios() -> None:
     """List the packaged scenarios."""
     from .scenarios import list_packaged

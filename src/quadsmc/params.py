@@ -73,7 +73,8 @@ class Gains(_Frozen):
 
     lam: slope of the PD sliding surface s = lam e + de (4.3) [1/s]
     beta: adaptation gain of dGamma/dt = |s|/beta (4.13) or Gamma = |s|/beta
-    K: fixed switching gain of classical SMC (4.8)
+    K: fixed switching gain of classical SMC (4.8); the thesis gives none: the
+       defaults exceed the 1.8 wind (K > |delta|) while keeping U1 >= 0 in reaching
     eps: boundary-layer width of tanh(s/eps) (the thesis uses tanh(s): eps = 1)
     gamma0: initial adaptive gain
     gamma_max: upper bound of the adaptive gain (inf: unbounded, as in the thesis)
@@ -84,7 +85,7 @@ class Gains(_Frozen):
     beta: dict[str, Pos] = _channel_dict(
         {"phi": 0.15, "theta": 0.45, "psi": 0.015, "z": 0.015, "x": 0.015, "y": 0.015})
     K: dict[str, NonNeg] = _channel_dict(
-        {"phi": 3.0, "theta": 3.0, "psi": 3.0, "z": 3.0, "x": 1.0, "y": 1.0})
+        {"phi": 5.0, "theta": 5.0, "psi": 5.0, "z": 5.0, "x": 2.0, "y": 2.0})
     eps: dict[str, Pos] = _channel_dict(1.0)
     gamma0: dict[str, NonNeg] = _channel_dict(0.0)
     gamma_max: dict[str, Annotated[float, Field(gt=0)]] = _channel_dict(float("inf"))

@@ -46,7 +46,7 @@ from ..state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, DPHI, DPSI,
                      DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z)
 from .layout import (C_BETA, C_EPS, C_FILT_WN, C_FILT_ZETA, C_GAMMA0, C_GMAX,
                      C_K, C_LAM, C_TILT_MAX, C_W_OPEN, CTRL_CODES, CTRL_OPENLOOP,
-                     I_GAMMA, I_PHI_REF, I_S, LAW_CODES, LAW_FIXED, LAW_INTEGRAL,
+                     I_AX, I_AY, I_GAMMA, I_PHI_REF, I_S, LAW_CODES, LAW_FIXED, LAW_INTEGRAL,
                      LAW_PROPORTIONAL, N_C, N_INFO, N_S, S_FILT, S_GAMMA,
                      S_STARTED, SW_CODES, SW_TANH)
 
@@ -148,6 +148,7 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     u[0], u[1], u[2], u[3] = U1, U2, U3, U4
     info[I_PHI_REF], info[I_PHI_REF + 1] = phr, dphr
     info[I_PHI_REF + 2], info[I_PHI_REF + 3] = thr, dthr
+    info[I_AX], info[I_AY] = ax, ay
     # advance the command filter and the integral adaptive law (4.13)
     cs[S_FILT + 1] = dphr + dtc * ddphr
     cs[S_FILT] = phr + dtc * cs[S_FILT + 1]

@@ -35,4 +35,5 @@ N_S = 11
 I_S = 0
 I_GAMMA = 6
 I_PHI_REF = 12                 # phi_ref, dphi_ref, theta_ref, dtheta_ref
-N_INFO = 16
+I_AX, I_AY = 16, 17            # outer loop's desired accelerations [m/s^2]
+N_INFO = 18

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ..control.asmc import control_update
-from ..control.layout import I_GAMMA, I_PHI_REF, I_S, N_INFO, N_S
+from ..control.layout import I_AX, I_AY, I_GAMMA, I_PHI_REF, I_S, N_INFO, N_S
 from ..disturbance import dist_eval
 from ..jit import jitable, njit, prange
 from ..model.dynamics import observe_into, plant_rhs
@@ -138,6 +138,7 @@ def write_row(row, t, obs, x, u, R, act, cmd, P):
     else:
         U1, U2, U3, U4, _ = mix(x[W1], x[W1 + 1], x[W1 + 2], x[W1 + 3], P[A_B], P[A_D], P[A_L])
         row[39], row[40], row[41], row[42] = U1, U2, U3, U4
+    row[43], row[44] = u[4 + I_AX], u[4 + I_AY]
 
 
 @njit(cache=True, parallel=True)

@@ -23,7 +23,7 @@ COLUMNS = (
      "x_ref", "y_ref", "z_ref", "phi_ref", "theta_ref", "psi_ref")
     + tuple(f"gamma_{c}" for c in CHANNELS)
     + tuple(f"s_{c}" for c in CHANNELS)
-    + ("U1_applied", "U2_applied", "U3_applied", "U4_applied")
+    + ("U1_applied", "U2_applied", "U3_applied", "U4_applied", "ax_cmd", "ay_cmd")
 )
 N_COL = len(COLUMNS)
 COL = {name: i for i, name in enumerate(COLUMNS)}

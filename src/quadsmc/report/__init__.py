@@ -1,0 +1,1 @@
+"""Reports: thesis figures, claims, reproduction."""

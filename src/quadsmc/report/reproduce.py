@@ -1,0 +1,77 @@
+"""``quadsmc reproduce``: every thesis scenario in both modes, the figures of
+sections 3.8 and chapter 5, the claims C1-C12 measured and judged."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pandas as pd
+from rich.progress import Progress
+
+from ..io import atomic_dir, write_json
+from ..metrics import flight_metrics
+from ..scenarios import load
+from ..sim.runner import simulate
+from .claims import claims_markdown, evaluate_claims
+
+THESIS_SCENARIOS = (
+    "thesis-openloop-throttle", "thesis-openloop-roll", "thesis-openloop-pitch",
+    "thesis-openloop-yaw", "thesis-nominal", "thesis-wind", "thesis-mass",
+    "thesis-smc-nominal", "thesis-smc-wind",
+)
+MODES = ("ideal", "physical")
+QUICK_DURATION = 1.0
+
+
+def run_all(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES, progress=None):
+    """results[scenario][mode] -> list of SimResult."""
+    results: dict[str, dict[str, list]] = {}
+    sets = [f"duration={QUICK_DURATION}"] if quick else []
+    jobs = [(s, m) for s in scenarios for m in modes]
+    task = progress.add_task("simulating", total=len(jobs)) if progress else None
+    for scen, mode in jobs:
+        if progress:
+            progress.update(task, description=f"{scen} [{mode}]")
+        results.setdefault(scen, {})[mode] = simulate(load(scen, sets=sets, mode=mode))
+        if progress:
+            progress.advance(task)
+    return results
+
+
+def metrics_table(results) -> pd.DataFrame:
+    rows = []
+    for scen, by_mode in results.items():
+        for mode, rs in by_mode.items():
+            for r in rs:
+                sc = r.scenario
+                base = {"scenario": scen, "mode": mode, "case": r.case,
+                        "controller": sc.controller.name,
+                        "adaptive_law": sc.controller.adaptive_law if sc.controller.name == "asmc"
+                        else "fixed", "status": r.status, "t_end": r.t_end}
+                for ch, m in flight_metrics(r.data, band=sc.metrics.band,
+                                            t_from=sc.metrics.t_from).items():
+                    rows.append({**base, "channel": ch, **m})
+    return pd.DataFrame(rows)
+
+
+def reproduce(out: Path, quick: bool = False, show_progress: bool = True) -> dict:
+    from .figures import FIGURE_IDS, write_figures
+    t0 = time.perf_counter()
+    with Progress(disable=not show_progress, transient=False) as progress:
+        results = run_all(quick=quick, progress=progress)
+        t_sim = time.perf_counter() - t0
+        task = progress.add_task("figures, claims", total=1)
+        with atomic_dir(Path(out)) as tmp:
+            figs = write_figures(results, tmp)
+            claims = evaluate_claims(results, MODES, FIGURE_IDS)
+            write_json(tmp / "claims.json", {"quick": quick, "modes": list(MODES),
+                                             "claims": claims})
+            (tmp / "claims.md").write_text(
+                "# The thesis's claims, measured\n\n" + ("(quick run: short horizons, most "
+                                                         "claims not measurable)\n\n" if quick else "")
+                + claims_markdown(claims, MODES))
+            metrics_table(results).to_csv(tmp / "metrics.csv", index=False)
+        progress.advance(task)
+    return {"out": str(out), "figures": len(figs), "claims": claims,
+            "sim_s": t_sim, "total_s": time.perf_counter() - t0}
