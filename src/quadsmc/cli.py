@@ -69,6 +69,8 @@ def run(
 def reproduce(
     out: Annotated[Path, typer.Option(help="output folder")] = Path("quadsmc-out/reproduce"),
     quick: Annotated[bool, typer.Option(help="short horizons (for tests)")] = False,
+    update_readme: Annotated[Optional[Path], typer.Option(
+        help="rewrite the claims table of this README from claims.json")] = None,
 ) -> None:
     """Run every thesis scenario in ideal and physical mode; write the figures,
     claims.json / claims.md (C1-C12 measured and judged) and metrics.csv."""
@@ -91,6 +93,9 @@ def reproduce(
             cells += [e["value"], f"[{colour.get(e['verdict'], 'yellow')}]{e['verdict']}[/]"]
         table.add_row(c["id"], c["claim"], *cells)
     out_console.print(table)
+    if update_readme is not None:
+        from .report.readme import update_readme as upd
+        upd(update_readme, out)
     out_console.print(f"{res['figures']} figures, claims.json, claims.md, metrics.csv in "
                       f"{res['out']} ({res['total_s']:.1f} s, simulation {res['sim_s']:.1f} s)")
 

@@ -321,7 +321,7 @@ def claims_markdown(claims, modes=("ideal", "physical")) -> str:
         cells = []
         for m in modes:
             e = c["modes"].get(m, {})
-            cells += [str(e.get("value", "")).replace("|", "/"), f"**{e.get('verdict', NA)}**"]
+            cells += [str(e.get("value", "")).replace("|", "\\|"), f"**{e.get('verdict', NA)}**"]
         fig = f"[Fig {c['figure']}]({c['figure_file']})" if c.get("figure_file") else f"Fig {c['figure']}"
         lines.append(f"| {c['id']} | {c['claim']} ({c['section']}) | " + " | ".join(cells) +
                      f" | {fig} |")
