@@ -8,6 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from .errors import QuadsmcError
@@ -20,7 +21,7 @@ err_console = Console(stderr=True)
 
 
 def _fail(msg: str) -> None:
-    err_console.print(f"[bold red]error:[/] {msg}", highlight=False, soft_wrap=True)
+    err_console.print(f"[bold red]error:[/] {escape(msg)}", highlight=False, soft_wrap=True)
     raise typer.Exit(2)
 
 
@@ -49,20 +50,26 @@ def run(
         summary = run_scenario(scenario, sets=set_ or [], mode=mode, out=out)
     except QuadsmcError as err:
         _fail(str(err))
-    table = Table(title=f"{summary['scenario']} ({summary['mode']} mode)")
+    except UnicodeDecodeError:
+        _fail(f"scenario file {scenario!r}: not a text (UTF-8) file")
+    except OSError as err:
+        _fail(f"scenario {scenario!r}: {err.strerror or err}")
+    table = Table(title=escape(f"{summary['scenario']} ({summary['mode']} mode)"))
     for col in ("case", "status", "t_end", "z_ts[s]", "z_os[%]", "ex[m]", "ey[m]",
                 "epsi[rad]", "U1max[N]"):
-        table.add_column(col)
+        table.add_column(col, overflow="fold")  # 'left-en…' would hide the status
     for c in summary["cases"]:
         ch = c["channels"]
         g = lambda k, m: ch.get(k, {}).get(m)  # noqa: E731
-        table.add_row(c["case"], c["status"], _fmt(c["t_end"]), _fmt(g("z", "settling_time")),
-                      _fmt(g("z", "overshoot")), _fmt(g("x", "max_abs_error")),
-                      _fmt(g("y", "max_abs_error")), _fmt(g("psi", "max_abs_error")),
+        table.add_row(escape(c["case"]), c["status"], _fmt(c["t_end"]),
+                      _fmt(g("z", "settling_time")), _fmt(g("z", "overshoot")),
+                      _fmt(g("x", "max_abs_error")), _fmt(g("y", "max_abs_error")),
+                      _fmt(g("psi", "max_abs_error")),
                       _fmt(c["peaks"]["U1_max"]))
     out_console.print(table)
     out_console.print(f"z_ts: 2 % settling time, z_os: overshoot, e*: max |error| after "
-                      f"t = {summary['t_from']} s; written to {summary['out']}")
+                      f"t = {summary['t_from']} s; written to {summary['out']}",
+                      markup=False, highlight=False, soft_wrap=True)
 
 
 @app.command()

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .io import atomic_dir, write_json
+from .errors import QuadsmcError
+from .io import atomic_dir, refuse_cwd, write_json
 from .metrics import flight_metrics
 from .scenarios.schema import Scenario, load
 from .sim.runner import SimResult, simulate
@@ -40,11 +41,57 @@ def write_results(results: list[SimResult], out: Path) -> list[dict]:
     return summaries
 
 
+def check_cases(sc: Scenario) -> None:
+    """Several cases get one sub-folder each: their names must be distinct
+    plain folder names (no '/', '..': nothing written outside the run)."""
+    cases = sc.case_list()
+    if len(cases) < 2:
+        return
+    seen = set()
+    for i, c in enumerate(cases):
+        if c.name in ("", ".", "..") or any(ch in c.name for ch in "/\\\0"):
+            raise QuadsmcError(f"cases.{i}.name = {c.name!r}: must be a plain folder name "
+                               f"(no '/', '\\', '.', '..')")
+        if c.name in seen:
+            raise QuadsmcError(f"cases.{i}.name = {c.name!r}: duplicate case name")
+        seen.add(c.name)
+
+
+def check_out(out: Path) -> None:
+    """Refuse an output folder whose replacement would lose what is not a run:
+    a file, the current folder (or one above it), a folder of other things."""
+    out = Path(out)
+    if out.is_symlink():
+        raise QuadsmcError(f"output folder '{out}': is a symbolic link; name the folder itself")
+    if out.exists() and not out.is_dir():
+        raise QuadsmcError(f"output folder '{out}': exists and is not a folder")
+    if not out.exists():
+        return
+    refuse_cwd(out)
+    target = out.resolve()
+    entries = list(target.iterdir())
+    if entries and not ((target / "metrics.json").is_file()
+                        or any((e / "metrics.json").is_file() for e in entries if e.is_dir())):
+        raise QuadsmcError(f"output folder '{out}': not empty and holds no earlier run "
+                           f"(no metrics.json); it would be replaced whole, name another")
+
+
+def _on_out(fn, *args):
+    """``fn(*args, out)``, an OS error on the output folder as one line."""
+    try:
+        return fn(*args)
+    except OSError as err:
+        raise QuadsmcError(f"output folder '{args[-1]}': {err.strerror or err}"
+                           f"{' (' + str(err.filename) + ')' if err.filename else ''}") from None
+
+
 def run_scenario(name_or_path: str, sets: list[str] | None = None, mode: str | None = None,
                  out: Path | None = None) -> dict:
     sc = load(name_or_path, sets=sets, mode=mode)
-    results = simulate(sc)
+    check_cases(sc)
     out = Path(out) if out is not None else default_out(sc)
-    summaries = write_results(results, out)
+    _on_out(check_out, out)
+    results = simulate(sc)
+    summaries = _on_out(write_results, results, out)
     return {"scenario": sc.name, "mode": sc.mode, "out": str(out), "t_from": sc.metrics.t_from,
             "cases": summaries}

@@ -92,6 +92,10 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
 
     ``u`` has 4 + N_INFO slots: U1..U4 then the info vector."""
     info = u[4:]
+    first = cs[S_STARTED] == 0.0
+    if first:
+        for k in range(6):
+            cs[S_GAMMA + k] = C[C_GAMMA0 + k]
     m, g = C[A_M], C[A_G]
     Ixx, Iyy, Izz, Im = C[A_IXX], C[A_IYY], C[A_IZZ], C[A_IM]
     phi, theta, psi = obs[PHI], obs[THETA], obs[PSI]
@@ -125,11 +129,9 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     phi_d = min(tmax, max(-tmax, math.asin(sphi_d)))
     theta_d = min(tmax, max(-tmax, math.atan2(cpsi * hx + spsi * hy, gz)))
     # command filter: phi_f'' = wn^2 (phi_d - phi_f) - 2 zeta wn phi_f'
-    if cs[S_STARTED] == 0.0:
+    if first:
         cs[S_FILT], cs[S_FILT + 1] = phi_d, 0.0
         cs[S_FILT + 2], cs[S_FILT + 3] = theta_d, 0.0
-        for k in range(6):
-            cs[S_GAMMA + k] = C[C_GAMMA0 + k]
         cs[S_STARTED] = 1.0
     wn, zeta = C[C_FILT_WN], C[C_FILT_ZETA]
     phr, dphr = cs[S_FILT], cs[S_FILT + 1]
@@ -149,11 +151,12 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     info[I_PHI_REF], info[I_PHI_REF + 1] = phr, dphr
     info[I_PHI_REF + 2], info[I_PHI_REF + 3] = thr, dthr
     info[I_AX], info[I_AY] = ax, ay
-    # advance the command filter and the integral adaptive law (4.13)
+    # advance the command filter with its acceleration held over the control
+    # period (as the plant's is), then the integral adaptive law (4.13)
+    cs[S_FILT] = phr + dtc * dphr + 0.5 * dtc * dtc * ddphr
     cs[S_FILT + 1] = dphr + dtc * ddphr
-    cs[S_FILT] = phr + dtc * cs[S_FILT + 1]
+    cs[S_FILT + 2] = thr + dtc * dthr + 0.5 * dtc * dtc * ddthr
     cs[S_FILT + 3] = dthr + dtc * ddthr
-    cs[S_FILT + 2] = thr + dtc * cs[S_FILT + 3]
     if law == LAW_INTEGRAL:
         for k in range(6):
             gam = cs[S_GAMMA + k] + dtc * abs(info[I_S + k]) / C[C_BETA + k]

@@ -3,10 +3,11 @@
 ``write_figures(results, out_dir)`` takes ``results[scenario][mode]`` (a list of
 :class:`~quadsmc.sim.runner.SimResult`, one per case) and draws every figure
 whose scenario is there.  In each figure the ideal-mode curve (the thesis's own
-conditions) is solid, the physical-mode curve dash-dotted in a second colour,
-the reference dashed black.  A run that stopped early says so in its label; when
-a physical curve blew up, the y-range is clipped to the ideal curves so those
-stay readable.
+conditions) is solid, the physical-mode curve dash-dotted in a second colour
+(in figures of several runs, in its run's colour), the reference dashed black;
+the outer loop's desired angles are the references of roll and pitch.  A run
+that stopped early says so in its label; when a physical curve blew up, the
+y-range is clipped to the ideal curves so those stay readable.
 
 A small table (``SPECS``) drives a handful of plotting helpers.  Figures are
 drawn on :class:`matplotlib.figure.Figure` objects (the Agg canvas, no pyplot
@@ -28,6 +29,7 @@ MODES = ("ideal", "physical")
 IDEAL_COLOR, PHYS_COLOR = "C0", "C3"
 STYLE = {"ideal": dict(ls="-", lw=1.4), "physical": dict(ls="-.", lw=1.2)}
 REF_STYLE = dict(color="black", ls="--", lw=1.0)
+CLIP_RATIO = 3.0   # clip when the physical curves widen the y-range more than this
 
 UNITS = {"x": "m", "y": "m", "z": "m", "phi": "rad", "theta": "rad", "psi": "rad",
          "U1": "N", "U2": "N m", "U3": "N m", "U4": "N m",
@@ -75,9 +77,12 @@ NOM, WIND, MASS = "thesis-nominal", "thesis-wind", "thesis-mass"
 _WIND = tuple((WIND, c, c) for c in WIND_CASES)
 _MASS = tuple((MASS, c, c) for c in MASS_CASES)
 _CMP = ((WIND, "wind+1.8", "ASMC"), ("thesis-smc-wind", "wind+1.8", "SMC"))
-_NAMES = {"x": ("x", "X position"), "y": ("y", "Y position"), "z": ("altitude", "Altitude (Z)"),
-          "phi": ("roll", "Roll orientation"), "theta": ("pitch", "Pitch orientation"),
-          "psi": ("yaw", "Yaw orientation")}
+_NAMES = {  # file stem, caption of 5.4-5.22, caption of 5.23-5.28
+    "x": ("x", "X position", "X position"), "y": ("y", "Y position", "Y position"),
+    "z": ("altitude", "Altitude (Z)", "Altitude"),
+    "phi": ("roll", "Roll orientation", "Roll angle"),
+    "theta": ("pitch", "Pitch orientation", "Pitch angle"),
+    "psi": ("yaw", "Yaw orientation", "Yaw angle")}
 
 SPECS: list[Spec] = [
     Spec("3.4", "openloop_throttle_attitude", "Response of nonlinear orientation to throttle "
@@ -101,26 +106,21 @@ SPECS: list[Spec] = [
     Spec("5.3", "y_control", "Control input signal for Y position without external "
          "disturbance", "panels", ("ay_cmd",), _one(NOM)),
 ]
-_n = 4
-for _c in ("x", "y", "z", "phi", "theta", "psi"):
-    _stem, _cap = _NAMES[_c]
-    _t = "tracking performance"
-    SPECS.append(Spec(f"5.{_n}", _stem, f"{_cap} {_t}", "track", (_c,), _one(NOM)))
-    SPECS.append(Spec(f"5.{_n + 1}", f"{_stem}_error", f"{_cap} {_t} error", "error", (_c,),
-                      _one(NOM)))
-    _n += 2
+_CHANNELS = ("x", "y", "z", "phi", "theta", "psi")
+for _i, _c in enumerate(_CHANNELS):
+    _stem, _cap, _short = _NAMES[_c]
+    SPECS += [Spec(f"5.{4 + 2 * _i}", _stem, f"{_cap} tracking performance", "track", (_c,),
+                   _one(NOM)),
+              Spec(f"5.{5 + 2 * _i}", f"{_stem}_error", f"{_cap} tracking performance error",
+                   "error", (_c,), _one(NOM))]
 SPECS.append(Spec("5.16", "control_inputs_wind", "Control input signals with external "
                   "disturbance", "panels", U_COLS, _WIND))
-for _n, _c in enumerate(("x", "y", "z", "phi", "theta", "psi"), start=17):
-    _stem, _cap = _NAMES[_c]
-    SPECS.append(Spec(f"5.{_n}", f"{_stem}_wind", f"{_cap} tracking performance with "
-                      "external disturbance", "track", (_c,), _WIND))
-for _n, _c in enumerate(("x", "y", "z", "phi", "theta", "psi"), start=23):
-    _stem, _cap = _NAMES[_c]
-    _cap = {"x": "X position", "y": "Y position", "z": "Altitude", "phi": "Roll angle",
-            "theta": "Pitch angle", "psi": "Yaw angle"}[_c]
-    SPECS.append(Spec(f"5.{_n}", f"{_stem}_mass", f"{_cap} performance when different mass "
-                      "values applied on", "track", (_c,), _MASS))
+for _i, _c in enumerate(_CHANNELS):
+    _stem, _cap, _short = _NAMES[_c]
+    SPECS += [Spec(f"5.{17 + _i}", f"{_stem}_wind", f"{_cap} tracking performance with "
+                   "external disturbance", "track", (_c,), _WIND),
+              Spec(f"5.{23 + _i}", f"{_stem}_mass", f"{_short} performance when different "
+                   "mass values applied on", "track", (_c,), _MASS)]
 SPECS += [
     Spec("5.29", "roll_asmc_vs_smc", "Roll angle performance when external disturbance is "
          "applied on (ASMC vs SMC, wind +1.8)", "track", ("phi",), _CMP),
@@ -131,8 +131,9 @@ SPECS += [
          note="captioned 'Roll' in the thesis; its text describes a sinusoidal "
               "reference, i.e. yaw, plotted here"),
 ]
-del _n, _c, _stem, _cap, _t
+del _i, _c, _stem, _cap, _short
 
+SPECS.sort(key=lambda s: tuple(map(int, s.fid.split("."))))
 FIGURE_IDS: dict[str, str] = {s.fid: s.file for s in SPECS}
 assert len(FIGURE_IDS) == 36
 
@@ -174,8 +175,10 @@ def _curves(results, spec):
 
 
 def _available(results, spec):
-    return all(any(_find(results, s, m, c) is not None for m in MODES for s, c, _ in
-                   spec.series if s == scen) for scen in {s for s, _, _ in spec.series})
+    """Every scenario the figure needs has at least one run with data."""
+    needed = {scen for scen, _, _ in spec.series}
+    return needed == {scen for scen, case, _ in spec.series
+                      if any(_find(results, scen, m, case) is not None for m in MODES)}
 
 
 # ------------------------------------------------------------------ drawing
@@ -193,12 +196,8 @@ def _clip(ax, ideal, physical):
     if ri is None or rp is None:
         return False
     lo, hi = ri
-    span = hi - lo
-    if span <= 0:
-        span = max(abs(lo), abs(hi)) or 0.0
-        if span == 0:
-            return False
-    if rp[0] >= lo - span and rp[1] <= hi + span:
+    span = (hi - lo) or max(abs(lo), abs(hi))
+    if span == 0 or max(hi, rp[1]) - min(lo, rp[0]) <= CLIP_RATIO * span:
         return False
     ax.set_ylim(lo - 0.1 * span, hi + 0.1 * span)
     return True
@@ -210,59 +209,70 @@ def _same(a_t, a, b_t, b):
                                                                       equal_nan=True))
 
 
-def _draw(ax, curves, col, kind, t_max):
+def _draw(ax, curves, col, kind, t_max, multi, outside):
     """One axes: each curve (and for track/error its reference); returns clipped?"""
     ideal, physical = [], []
     ref_col = f"{col}_ref"
     drawn_refs = []                      # (t, ref) already on the axes
+    own_ref = False
     for label, mode, colour, r in curves:
         d = r.data
+        if col not in d.columns:
+            continue
         t = d["t"].to_numpy()
         y = d[col].to_numpy(dtype=float)
-        has_ref = ref_col in d.columns and kind in ("track", "error")
-        ref = d[ref_col].to_numpy(dtype=float) if has_ref else None
+        ref = d[ref_col].to_numpy(dtype=float) if ref_col in d.columns else None
         if kind == "error":
+            if ref is None:
+                continue
             y = ref - y
         ax.plot(t, y, color=colour, label=label, **STYLE[mode])
         if r.status != "finished":
             ax.plot(t[-1:], y[-1:], "x", color=colour, ms=6)
-        (ideal if mode == "ideal" else physical).append(y)
-        if kind == "track":
-            if not drawn_refs:
-                ax.plot(t, ref, label=REF_NAME.get(col, "reference"), **REF_STYLE)
-                drawn_refs.append((t, ref))
-                (ideal if mode == "ideal" else physical).append(ref)
-            elif not any(_same(t0, r0, t, ref) for t0, r0 in drawn_refs):
-                # a reference of its own (the outer loop's desired angle of this run)
-                ax.plot(t, ref, color=colour, ls="--", lw=0.8, alpha=0.8,
-                        label=f"{label.split(' (')[0]}: its reference")
-                drawn_refs.append((t, ref))
-                (ideal if mode == "ideal" else physical).append(ref)
+        group = ideal if mode == "ideal" else physical
+        group.append(y)
+        if kind != "track" or ref is None:
+            continue
+        if not drawn_refs:
+            ax.plot(t, ref, label=REF_NAME.get(col, "reference"), **REF_STYLE)
+        elif any(_same(t0, r0, t, ref) for t0, r0 in drawn_refs) or (multi and mode != "ideal"):
+            continue
+        else:   # a reference of its own (this run's outer loop asks for other angles)
+            ax.plot(t, ref, color=colour, ls="--", lw=0.8, alpha=0.8,
+                    label="_" if multi else f"{mode}: its reference")
+            own_ref = own_ref or multi
+        drawn_refs.append((t, ref))
+        group.append(ref)
+    if own_ref:
+        ax.plot([], [], color="grey", ls="--", lw=0.8, label="each run's own reference")
     clipped = _clip(ax, ideal, physical)
     if t_max:
         ax.set_xlim(0.0, t_max)
     sym, unit = SYMBOL.get(col, col), UNITS.get(col, "")
     if kind == "error":
-        ylab = f"{sym}$_{{ref}}$ $-$ {sym} [{unit}]"
+        ax.set_ylabel(f"{sym}$_{{ref}}$ $-$ {sym} [{unit}]")
     else:
-        ylab = f"{sym} [{unit}]"
-    ax.set_ylabel(ylab)
+        ax.set_ylabel(f"{sym} [{unit}]")
     ax.grid(True, alpha=0.4)
-    fs = "small" if len(curves) <= 4 else "x-small"
-    ax.legend(fontsize=fs, ncol=2 if len(curves) > 4 else 1, loc="best",
-              title="(physical clipped)" if clipped else None, title_fontsize=fs)
+    fs = "x-small" if outside or len(curves) > 4 else "small"
+    where = dict(loc="upper left", bbox_to_anchor=(1.01, 1.0)) if outside else dict(loc="best")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=fs, title="(physical clipped)" if clipped else None,
+                  title_fontsize=fs, **where)
     return clipped
 
 
 def _figure(spec, curves):
     n = len(spec.cols)
-    size = FIGSIZE if n == 1 else (FIGSIZE[0], 1.0 + 2.1 * n)
+    multi = len(spec.series) > 1
+    outside = len(spec.series) > 2
+    size = (FIGSIZE[0] + (3.2 if outside else 0.0), FIGSIZE[1] if n == 1 else 1.0 + 2.1 * n)
     fig = Figure(figsize=size, dpi=DPI)
     axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
     ideal_t = [r.t_end for _, m, _, r in curves if m == "ideal"]
     t_max = max(ideal_t) if ideal_t else max(r.t_end for *_, r in curves)
     for ax, col in zip(axes, spec.cols):
-        _draw(ax, curves, col, spec.kind, t_max)
+        _draw(ax, curves, col, spec.kind, t_max, multi, outside)
     axes[-1].set_xlabel("t [s]")
     title = f"Figure {spec.fid}: {spec.caption}"
     if spec.note:
