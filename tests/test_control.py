@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 
 from quadsmc.control import Controller, ControllerConfig
 from quadsmc.control.layout import (I_GAMMA, I_PHI_REF, I_S, N_S, S_FILT, S_GAMMA,
-                                    S_STARTED)
+                                    S_MHAT, S_STARTED)
 from quadsmc.model import reduced_dynamics
 from quadsmc.params import airframe, gains
 from quadsmc.reference import Reference
@@ -151,6 +151,7 @@ def test_closed_loop_sliding_dynamics(name, law, switching, start):
         if start == "running":
             state = ctrl.init()
             state[S_STARTED] = 1.0
+            state[S_MHAT] = P.m          # a started state carries the mass estimate
             state[S_GAMMA:S_GAMMA + 6] = gam_state
             state[S_FILT:S_FILT + 4] = rng.uniform(-0.3, 0.3, 4)
         rates, _, _ = _sliding_rates(ctrl, obs, t, om, state)

@@ -129,7 +129,7 @@ def test_kernel_equals_public_api_loop():
                                    atol=1e-12)
         np.testing.assert_allclose(log[0, k, COL["s_phi"]:COL["s_y"] + 1], info[:6],
                                    rtol=1e-12, atol=1e-12)
-        command_actuator(ACT_IDEAL, 0, np.concatenate([u, info]), P, x, cmd)
+        command_actuator(ACT_IDEAL, 0, 0, np.concatenate([u, info]), P, x, cmd)
         rk4_step(0, ACT_IDEAL, x, cmd, P, t, sc.dt, D, False, *ks)
 
 

@@ -119,6 +119,55 @@ def scenarios() -> None:
     out_console.print(table)
 
 
+@app.command()
+def sweep(
+    scenario: Annotated[str, typer.Argument(help="packaged scenario name or a TOML file")],
+    grid: Annotated[Optional[list[str]], typer.Option(
+        "--grid", help="axis name=lo:hi:n or name=v1,v2,...: mass, wind or a scenario "
+                       "field such as params.Ixx (repeatable)")] = None,
+    monte_carlo: Annotated[int, typer.Option(
+        "--monte-carlo", help="N random draws per grid point (mass and inertias +-20 %, "
+                              "wind +-1.8 if no wind axis)")] = 0,
+    seed: Annotated[int, typer.Option(help="seed of the Monte Carlo draws")] = 0,
+    metric: Annotated[str, typer.Option(help="metric of the map, a results column")
+                      ] = "pos_max_error",
+    chunk: Annotated[int, typer.Option(help="vehicles per batch (and per resumable part)")
+                     ] = 256,
+    mode: Annotated[Optional[str], typer.Option(help="ideal | physical")] = None,
+    set_: Annotated[Optional[list[str]], typer.Option("--set", help="override, e.g. params.m=0.6")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
+) -> None:
+    """Sweep a scenario over a grid (and Monte Carlo draws): writes results.parquet
+    (one row per case) and robustness-map.png; an interrupted sweep resumes."""
+    from .sweep import RichProgress, plan_sweep, run_sweep
+    try:
+        plan = plan_sweep(scenario, sets=set_ or [], mode=mode, grid=grid or [],
+                          monte_carlo=monte_carlo, seed=seed)
+        if plan.dropped_cases:
+            err_console.print(f"note: the scenario's {plan.dropped_cases} [[cases]] are not "
+                              f"swept; the grid defines the cases", markup=False,
+                              highlight=False, soft_wrap=True)
+        with RichProgress(err_console) as progress:
+            res = run_sweep(plan, out=out, chunk=chunk, metric=metric, progress=progress)
+    except QuadsmcError as err:
+        _fail(str(err))
+    except UnicodeDecodeError:
+        _fail(f"scenario file {scenario!r}: not a text (UTF-8) file")
+    except OSError as err:
+        _fail(f"scenario {scenario!r}: {err.strerror or err}")
+    except KeyboardInterrupt:
+        err_console.print("interrupted: finished chunks are kept; run the same command again "
+                          "to resume", markup=False, highlight=False, soft_wrap=True)
+        raise typer.Exit(130)
+    st = res["status"]
+    out_console.print(f"{res['cases']} cases ({res['ran']} run now, {res['reused']} from earlier "
+                      f"parts): {st['finished']} finished, {st['diverged']} diverged, "
+                      f"{st['left-envelope']} left the envelope; results.parquet and "
+                      f"robustness-map.png ({res['metric']}) in {res['out']} "
+                      f"({res['total_s']:.1f} s, simulation {res['sim_s']:.1f} s)",
+                      markup=False, highlight=False, soft_wrap=True)
+
+
 def main() -> None:
     try:
         app()

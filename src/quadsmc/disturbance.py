@@ -10,18 +10,18 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from .jit import jitable
+from .jit import jitable_inline
 
 D_T0, D_T1, D_PHI, D_THETA, D_PSI, D_Z = range(6)
 N_DIST = 6
 
 
-@jitable
+@jitable_inline
 def dist_eval(D, t):
-    """(d_phi, d_theta, d_psi, d_z) at time ``t``."""
-    if D[D_T0] <= t < D[D_T1]:
-        return D[D_PHI], D[D_THETA], D[D_PSI], D[D_Z]
-    return 0.0, 0.0, 0.0, 0.0
+    """(d_phi, d_theta, d_psi, d_z) at time ``t`` (straight-line code: it is
+    inlined into the kernel)."""
+    on = 1.0 * (D[D_T0] <= t) * (t < D[D_T1])
+    return on * D[D_PHI], on * D[D_THETA], on * D[D_PSI], on * D[D_Z]
 
 
 class StepDisturbance(BaseModel):

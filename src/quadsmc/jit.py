@@ -18,18 +18,18 @@ from pathlib import Path
 
 import numba
 from numba import njit, prange  # noqa: F401  (re-exported)
-from numba.extending import register_jitable as jitable  # noqa: F401
+from numba.extending import register_jitable
 
 
-def _source_key() -> str:
-    h = hashlib.sha1()
-    root = Path(__file__).parent
-    for f in sorted(root.rglob("*.py")):
-        h.update(f.relative_to(root).as_posix().encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()[:16]
+def jitable(fn):
+    """A helper: plain Python from Python, compiled when a kernel calls it."""
+    return register_jitable(fn)
 
 
-if not os.environ.get("NUMBA_CACHE_DIR"):
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    numba.config.CACHE_DIR = str(base / "quadsmc" / f"numba-{_source_key()}")
+def jitable_inline(fn):
+    """A hot helper that takes arrays: also inlined at numba IR level into its
+    compiled callers, which saves the reference counting of its array
+    arguments on every call (a large share of a step's cost).  Use it for
+    small functions with one call site per step: inlining multiplies compile
+    time by the number of call sites."""
+    return register_jitable(inline="always")(fn)

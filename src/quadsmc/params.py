@@ -78,6 +78,10 @@ class Gains(_Frozen):
     eps: boundary-layer width of tanh(s/eps) (the thesis uses tanh(s): eps = 1)
     gamma0: initial adaptive gain
     gamma_max: upper bound of the adaptive gain (inf: unbounded, as in the thesis)
+    kp: proportional reaching term, ds/dt = -kp s - Gamma sw(s/eps)  (thesis: 0)
+    ki: integral term of the sliding surface s = lam e + de + ki int(e)  (thesis: 0)
+    sigma: leakage of the integral adaptive law  (thesis: 0)
+    dead: dead zone of the integral adaptive law, |s| below it adapts nothing  (thesis: 0)
     """
 
     lam: dict[str, Pos] = _channel_dict(
@@ -89,9 +93,13 @@ class Gains(_Frozen):
     eps: dict[str, Pos] = _channel_dict(1.0)
     gamma0: dict[str, NonNeg] = _channel_dict(0.0)
     gamma_max: dict[str, Annotated[float, Field(gt=0)]] = _channel_dict(float("inf"))
+    kp: dict[str, NonNeg] = _channel_dict(0.0)
+    ki: dict[str, NonNeg] = _channel_dict(0.0)
+    sigma: dict[str, NonNeg] = _channel_dict(0.0)
+    dead: dict[str, NonNeg] = _channel_dict(0.0)
 
     def model_post_init(self, _ctx) -> None:
-        for name in ("lam", "beta", "K", "eps", "gamma0", "gamma_max"):
+        for name in GAIN_FIELDS:
             extra = set(getattr(self, name)) - set(CHANNELS)
             if extra:
                 raise QuadsmcError(f"gains.{name}.{sorted(extra)[0]}: unknown channel; "
@@ -103,12 +111,27 @@ class Gains(_Frozen):
         return np.array([d.get(c, default[c]) for c in CHANNELS], dtype=np.float64)
 
 
+GAIN_FIELDS = ("lam", "beta", "K", "eps", "gamma0", "gamma_max", "kp", "ki", "sigma", "dead")
+
 GAIN_PRESETS: dict[str, dict] = {
     # Table 5.2: lambda1..6 and beta1..6 mapped to phi, theta, psi, z, x, y as
     # in Appendix B (lambda3 = 10 is yaw, lambda4 = 30 altitude).
     "thesis-table-5.2": {
         "lam": {"phi": 37.0, "theta": 37.0, "psi": 10.0, "z": 30.0, "x": 6.0, "y": 6.0},
         "beta": {"phi": 0.15, "theta": 0.45, "psi": 0.015, "z": 0.015, "x": 0.015, "y": 0.015},
+    },
+    # the physical-flight ASMC (docs/physical-asmc.md): slower surfaces that
+    # the rotors and 20 ms motors can follow, a proportional reaching term,
+    # integral action, a bounded, leaky integral adaptive gain
+    "physical-asmc": {
+        "lam": {"phi": 20.0, "theta": 20.0, "psi": 8.0, "z": 4.0, "x": 4.0, "y": 4.0},
+        "kp": {"phi": 20.0, "theta": 20.0, "psi": 8.0, "z": 4.0, "x": 4.0, "y": 4.0},
+        "ki": {"phi": 40.0, "theta": 40.0, "psi": 8.0, "z": 4.0, "x": 4.0, "y": 4.0},
+        "beta": {"phi": 0.5, "theta": 0.5, "psi": 0.5, "z": 0.5, "x": 0.5, "y": 0.5},
+        "eps": {"phi": 0.5, "theta": 0.5, "psi": 0.5, "z": 0.3, "x": 0.3, "y": 0.3},
+        "sigma": 0.1,
+        "dead": 0.01,
+        "gamma_max": {"phi": 10.0, "theta": 10.0, "psi": 5.0, "z": 5.0, "x": 2.0, "y": 2.0},
     },
 }
 
@@ -126,7 +149,8 @@ def gains(preset: str = "thesis-table-5.2", **overrides) -> Gains:
     if preset not in GAIN_PRESETS:
         raise QuadsmcError(f"controller.gains = {preset!r}: unknown; allowed: "
                            f"{', '.join(GAIN_PRESETS)}")
-    base = {k: dict(v) for k, v in GAIN_PRESETS[preset].items()}
+    base = {k: dict(v) if isinstance(v, dict) else dict.fromkeys(CHANNELS, v)
+            for k, v in GAIN_PRESETS[preset].items()}
     for key, val in overrides.items():
         if isinstance(val, dict):
             base[key] = {**base.get(key, {}), **val}

@@ -23,6 +23,8 @@ N_REF = 16
 def ref_eval(R, k, t):
     """(r, dr/dt, d2r/dt2) of reference channel ``k`` at time ``t``."""
     off, amp, w, ph = R[4 * k], R[4 * k + 1], R[4 * k + 2], R[4 * k + 3]
+    if amp == 0.0:
+        return off, 0.0, 0.0
     a = w * t + ph
     return (off + amp * math.sin(a), amp * w * math.cos(a), -amp * w * w * math.sin(a))
 

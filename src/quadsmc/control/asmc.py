@@ -1,33 +1,38 @@
-"""The thesis's adaptive sliding mode controller, and classical SMC.
+"""The thesis's adaptive sliding mode controller, classical SMC, and the
+physical-flight ASMC: one sliding-mode law with options.
 
 Six channels share one law (the channel order of ``state.CHANNELS``).  For a
 channel with error e = r - y (r the reference) and model y'' = f + b U + delta:
 
-    s     = lam e + de                                   PD sliding surface (4.3)
-    U     = (r'' - f + lam de + Gamma sw(s/eps)) / b     equivalent control (4.7,
-                                                         4.14, 4.17, 4.21) plus
-                                                         switching (4.12, 4.15,
-                                                         4.18, 4.22)
+    s     = lam e + de + ki I,  I = int e dt           PD sliding surface (4.3),
+                                                      plus an optional integral
+    U     = (r'' - f + lam de + ki e + kp s + Gamma sw(s/eps)) / b
 
-which gives ds/dt = -Gamma sw(s/eps) - delta, so V = s^2/2 decreases while
-Gamma > |delta| and |s| is outside the boundary layer (4.28-4.47).  The
-switching sign is the one that makes that argument hold: the thesis's roll law
-(4.12) has a minus, pitch and yaw (4.15, 4.18) a plus (erratum 4).
+(equivalent control 4.7, 4.14, 4.17, 4.21 plus switching 4.12, 4.15, 4.18,
+4.22), which gives ds/dt = -kp s - Gamma sw(s/eps) - delta, so V = s^2/2
+decreases while Gamma > |delta| and |s| is outside the boundary layer
+(4.28-4.47).  The switching sign is the one that makes that argument hold:
+the thesis's roll law (4.12) has a minus, pitch and yaw a plus (erratum 4).
+The thesis's controller is kp = ki = 0.
 
-Gamma per law: ``integral`` dGamma/dt = |s|/beta (4.13, the text), integrated
-at the control rate with explicit Euler; ``proportional`` Gamma = |s|/beta
-(Appendix B's code); ``fixed`` Gamma = K, classical SMC (4.8).  ``sw`` is
-tanh (section 4.2) or sign (4.9).
+Gamma per law: ``integral`` dGamma/dt = (|s| - sigma Gamma)/beta (4.13 with
+sigma = 0; with the dead zone, |s| below ``dead`` counts as 0), integrated at
+the control rate; ``proportional`` Gamma = |s|/beta (Appendix B's code);
+``fixed`` Gamma = K, classical SMC (4.8).  ``sw`` is tanh (section 4.2) or
+sign (4.9).  Gamma is bounded by ``gamma_max``.
 
-Outer loop: x and y get the same sliding-mode law for a desired acceleration
-(a_x, a_y) (Appendix B's s5, s6).  Altitude (4.21, with z''_d added, erratum 5)
-gives a_z and U1 = m (g + a_z) / (cos phi cos theta).  The desired roll and
-pitch turn the thrust vector towards (a_x, a_y, g + a_z) at the measured yaw
-(erratum 10: the appendix feeds Ux, Uy straight into the translational
-equations instead).  Desired attitude rates and accelerations come from a
-second-order command filter (natural frequency ``filter_wn``, damping
-``filter_zeta``) whose states are controller state; yaw's reference is
-differentiated analytically.
+Outer loop: x and y get the same law for a desired acceleration (a_x, a_y)
+(Appendix B's s5, s6).  Altitude (4.21, with z''_d added, erratum 5) gives a_z
+and U1 = m_hat (g + a_z) / (cos phi cos theta).  The desired roll and pitch
+turn the thrust vector towards (a_x, a_y, g + a_z) at the measured yaw
+(erratum 10).  Desired attitude rates and accelerations come from a
+second-order command filter whose states are controller state.
+
+Physical-flight options (all off in the thesis's controller), see
+docs/physical-asmc.md: mass (thrust-gain) adaptation m_hat' = gamma_m s_z
+(g + a_z) with projection, which makes V = s_z^2/2 + (m_hat - m)^2/(2 gamma_m m)
+non-increasing; a thrust-limited tilt; freezing of Gamma, the integrals and
+m_hat while the actuators saturate (anti-windup).
 """
 
 from __future__ import annotations
@@ -37,99 +42,165 @@ import math
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..jit import jitable
+from ..jit import jitable, jitable_inline
 from ..model.rotors import mix
-from ..params import (A_B, A_D, A_G, A_IM, A_IXX, A_IYY, A_IZZ, A_L, A_M,
+from ..params import (A_B, A_G, A_IM, A_IXX, A_IYY, A_IZZ, A_L, A_D, A_M, A_WMAX,
                       Airframe, Gains, N_AIRFRAME)
 from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
 from ..state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, DPHI, DPSI,
                      DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z)
-from .layout import (C_BETA, C_EPS, C_FILT_WN, C_FILT_ZETA, C_GAMMA0, C_GMAX,
-                     C_K, C_LAM, C_TILT_MAX, C_W_OPEN, CTRL_CODES, CTRL_OPENLOOP,
-                     I_AX, I_AY, I_GAMMA, I_PHI_REF, I_S, LAW_CODES, LAW_FIXED, LAW_INTEGRAL,
-                     LAW_PROPORTIONAL, N_C, N_INFO, N_S, S_FILT, S_GAMMA,
-                     S_STARTED, SW_CODES, SW_TANH)
+from .layout import (ALLOC_CODES, C_BETA, C_DEAD, C_DELAY, C_EPS, C_FILT_WN,
+                     C_FILT_ZETA, C_FREEZE, C_GAMMA0, C_GAMMA_M, C_GMAX, C_K, C_KI,
+                     C_KP, C_LAM, C_LIFT, C_M_HI, C_M_LO, C_NOISE, C_PREFILTER, C_SEED, C_SIGMA,
+                     C_THRUST_TILT, C_TILT_MAX, C_W_OPEN, CTRL_CODES, CTRL_OPENLOOP,
+                     I_AX, I_AY, I_GAMMA, I_MHAT, I_PHI_REF, I_S, LAW_CODES,
+                     LAW_FIXED, LAW_INTEGRAL, LAW_PROPORTIONAL, MAX_DELAY, N_C,
+                     N_INFO, N_S, S_AIR, S_DE0, S_E0, S_FILT, S_GAMMA, S_INT, S_MHAT,
+                     S_SAT, S_STARTED, S_T0, S_T0XY, S_Z0, FREEZE_ALL, FREEZE_CHANNEL,
+                     SW_CODES, SW_TANH)
 
 
 @jitable
-def switching_term(k, s, C, cs, law, switching):
-    """Gamma_k sw(s / eps_k) and the gain in force, for channel ``k``."""
+def gain_in_force(law, s, K, beta, gamma_state, gmax):
+    """Gamma of one channel: fixed K, |s|/beta, or the integrated state."""
     if law == LAW_FIXED:
-        gam = C[C_K + k]
+        gam = K
     elif law == LAW_PROPORTIONAL:
-        gam = abs(s) / C[C_BETA + k]
+        gam = abs(s) / beta
     else:
-        gam = cs[S_GAMMA + k]
-    if gam > C[C_GMAX + k]:
-        gam = C[C_GMAX + k]
-    z = s / C[C_EPS + k]
-    if switching == SW_TANH:
-        return gam * math.tanh(z), gam
-    if z > 0.0:
-        return gam, gam
-    if z < 0.0:
-        return -gam, gam
-    return 0.0, gam
+        gam = gamma_state
+    return gam if gam < gmax else gmax
 
 
 @jitable
-def channel(k, r, dr, ddr, y, dy, f, C, cs, law, switching, info):
-    """Desired acceleration-like term (r'' - f + lam de + Gamma sw) of channel k;
-    stores s and Gamma in ``info``."""
-    lam = C[C_LAM + k]
-    e, de = r - y, dr - dy
-    s = lam * e + de
-    sw, gam = switching_term(k, s, C, cs, law, switching)
+def switch(z, switching):
+    if switching == SW_TANH:
+        return math.tanh(z)
+    if z > 0.0:
+        return 1.0
+    if z < 0.0:
+        return -1.0
+    return 0.0
+
+
+@jitable
+def prefilter_offset(e0, de0, w, tau):
+    """Offset o(tau) = (A + B tau + Cq tau^2) exp(-w tau) and its two
+    derivatives: a third-order (triple-pole) decay of the initial error with
+    o(0) = e0, o'(0) = de0 and o''(0) = 0.  The controller tracks r - o, whose
+    error starts at zero with zero rate, and whose acceleration starts at the
+    true reference's (no step in the demanded acceleration at t = 0)."""
+    if w <= 0.0:
+        return 0.0, 0.0, 0.0
+    A = e0
+    B = de0 + w * e0
+    Cq = w * B - 0.5 * w * w * A
+    ex = math.exp(-w * tau)
+    P = A + (B + Cq * tau) * tau
+    dP = B + 2.0 * Cq * tau
+    return P * ex, (dP - w * P) * ex, (2.0 * Cq - 2.0 * w * dP + w * w * P) * ex
+
+
+@jitable_inline
+def channel(k, e, de, C, cs, law, switching, info):
+    """lam de + ki e + kp s + Gamma sw(s/eps) of channel ``k``; stores s and
+    Gamma in ``info``."""
+    lam, ki = C[C_LAM + k], C[C_KI + k]
+    s = lam * e + de + ki * cs[S_INT + k]
+    gam = gain_in_force(law, s, C[C_K + k], C[C_BETA + k], cs[S_GAMMA + k], C[C_GMAX + k])
     info[I_S + k] = s
     info[I_GAMMA + k] = gam
-    return ddr - f + lam * de + sw
+    return lam * de + ki * e + C[C_KP + k] * s + gam * switch(s / C[C_EPS + k], switching)
 
 
 @jitable
 def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
-    """One control update of the sliding-mode family into ``u`` (U1..U4);
-    returns nothing, updates ``cs`` and ``info`` (the last slots of ``u``).
-
-    ``u`` has 4 + N_INFO slots: U1..U4 then the info vector."""
+    """One control update of the sliding-mode family: U1..U4 into u[0:4], the
+    info vector into u[4:]; advances the controller state ``cs``."""
     info = u[4:]
-    first = cs[S_STARTED] == 0.0
-    if first:
+    xr, dxr, ddxr = ref_eval(R, REF_X, t)
+    yr, dyr, ddyr = ref_eval(R, REF_Y, t)
+    zr, dzr, ddzr = ref_eval(R, REF_Z, t)
+    psr, dpsr, ddpsr = ref_eval(R, REF_PSI, t)
+    if cs[S_STARTED] == 0.0:
         for k in range(6):
             cs[S_GAMMA + k] = C[C_GAMMA0 + k]
-    m, g = C[A_M], C[A_G]
+            cs[S_INT + k] = 0.0
+        cs[S_MHAT] = C[A_M]
+        cs[S_T0] = t
+        cs[S_E0], cs[S_DE0] = xr - obs[X], dxr - obs[DX]
+        cs[S_E0 + 1], cs[S_DE0 + 1] = yr - obs[Y], dyr - obs[DY]
+        cs[S_E0 + 2], cs[S_DE0 + 2] = zr - obs[Z], dzr - obs[DZ]
+        cs[S_E0 + 3], cs[S_DE0 + 3] = psr - obs[PSI], dpsr - obs[DPSI]
+        cs[S_T0XY] = t
+        cs[S_Z0] = obs[Z]
+        cs[S_AIR] = 0.0
+    # horizontal hold until airborne: on the ground the horizontal loop cannot
+    # act (ground friction), so its prefilter restarts from the current errors
+    # and its integrals and adaptive gains stay at their initial values
+    if C[C_LIFT] > 0.0 and cs[S_AIR] == 0.0:
+        if obs[Z] - cs[S_Z0] > C[C_LIFT]:
+            cs[S_AIR] = 1.0
+        else:
+            cs[S_E0], cs[S_DE0] = xr - obs[X], dxr - obs[DX]
+            cs[S_E0 + 1], cs[S_DE0 + 1] = yr - obs[Y], dyr - obs[DY]
+            cs[S_T0XY] = t
+            cs[S_INT + CH_X], cs[S_INT + CH_Y] = 0.0, 0.0
+            cs[S_GAMMA + CH_X], cs[S_GAMMA + CH_Y] = C[C_GAMMA0 + CH_X], C[C_GAMMA0 + CH_Y]
+    wp, tau, tau_xy = C[C_PREFILTER], t - cs[S_T0], t - cs[S_T0XY]
+    if wp > 0.0:   # track r - o: the initial errors decay smoothly
+        o, do, ddo = prefilter_offset(cs[S_E0], cs[S_DE0], wp, tau_xy)
+        xr, dxr, ddxr = xr - o, dxr - do, ddxr - ddo
+        o, do, ddo = prefilter_offset(cs[S_E0 + 1], cs[S_DE0 + 1], wp, tau_xy)
+        yr, dyr, ddyr = yr - o, dyr - do, ddyr - ddo
+        o, do, ddo = prefilter_offset(cs[S_E0 + 2], cs[S_DE0 + 2], wp, tau)
+        zr, dzr, ddzr = zr - o, dzr - do, ddzr - ddo
+        o, do, ddo = prefilter_offset(cs[S_E0 + 3], cs[S_DE0 + 3], wp, tau)
+        psr, dpsr, ddpsr = psr - o, dpsr - do, ddpsr - ddo
+    g = C[A_G]
+    m_hat = cs[S_MHAT]
     Ixx, Iyy, Izz, Im = C[A_IXX], C[A_IYY], C[A_IZZ], C[A_IM]
     phi, theta, psi = obs[PHI], obs[THETA], obs[PSI]
     dphi, dtheta, dpsi = obs[DPHI], obs[DTHETA], obs[DPSI]
     # outer loop: desired accelerations
-    xr, dxr, ddxr = ref_eval(R, REF_X, t)
-    yr, dyr, ddyr = ref_eval(R, REF_Y, t)
-    zr, dzr, ddzr = ref_eval(R, REF_Z, t)
-    ax = channel(CH_X, xr, dxr, ddxr, obs[X], obs[DX], 0.0, C, cs, law, switching, info)
-    ay = channel(CH_Y, yr, dyr, ddyr, obs[Y], obs[DY], 0.0, C, cs, law, switching, info)
-    az = channel(CH_Z, zr, dzr, ddzr, obs[Z], obs[DZ], -g, C, cs, law, switching, info) - g
-    # U1 (4.21): b_z = cos(phi) cos(theta) / m
+    e_x, e_y, e_z = xr - obs[X], yr - obs[Y], zr - obs[Z]
+    ax = ddxr + channel(CH_X, e_x, dxr - obs[DX], C, cs, law, switching, info)
+    ay = ddyr + channel(CH_Y, e_y, dyr - obs[DY], C, cs, law, switching, info)
+    az = ddzr + channel(CH_Z, e_z, dzr - obs[DZ], C, cs, law, switching, info)
+    # U1 (4.21) with b_z = cos(phi) cos(theta) / m
     tilt = math.cos(phi) * math.cos(theta)
     if tilt < 0.05:
         tilt = 0.05
-    U1 = m * (g + az) / tilt
+    U1 = m_hat * (g + az) / tilt
     # desired roll and pitch: thrust direction along (ax, ay, g + az) at yaw psi
     # (an ideal actuator may demand U1 < 0: the body z axis then points
     # against (ax, ay, g + az), so the horizontal demand flips sign)
+    # (rotors cannot: with thrust_tilt the demand never flips, the vertical
+    # demand is bounded below by 0.1 g instead)
     gz = g + az
-    sg = 1.0 if gz >= 0.0 else -1.0
-    gz = abs(gz)
+    sg = 1.0 if (gz >= 0.0 or C[C_THRUST_TILT] > 0.0) else -1.0
+    gz = abs(gz) if sg > 0.0 or C[C_THRUST_TILT] <= 0.0 else 0.0
     if gz < 0.1 * g:
         gz = 0.1 * g
     hx, hy = sg * ax, sg * ay
+    tmax = C[C_TILT_MAX]
+    capped = False
+    if C[C_THRUST_TILT] > 0.0:
+        # keep the horizontal demand within what 90 % of full thrust leaves
+        t_max = 4.0 * C[A_B] * C[A_WMAX] * C[A_WMAX] / m_hat
+        h_avail = math.sqrt(max(0.0, (0.9 * t_max) ** 2 - gz * gz))
+        h_cap = min(h_avail, gz * math.tan(tmax))
+        h = math.sqrt(hx * hx + hy * hy)
+        if h > h_cap:
+            hx, hy = hx * h_cap / h, hy * h_cap / h
+            capped = True
     norm = math.sqrt(hx * hx + hy * hy + gz * gz)
     cpsi, spsi = math.cos(psi), math.sin(psi)
-    sphi_d = (spsi * hx - cpsi * hy) / norm
-    sphi_d = min(1.0, max(-1.0, sphi_d))
-    tmax = C[C_TILT_MAX]
+    sphi_d = min(1.0, max(-1.0, (spsi * hx - cpsi * hy) / norm))
     phi_d = min(tmax, max(-tmax, math.asin(sphi_d)))
     theta_d = min(tmax, max(-tmax, math.atan2(cpsi * hx + spsi * hy, gz)))
     # command filter: phi_f'' = wn^2 (phi_d - phi_f) - 2 zeta wn phi_f'
-    if first:
+    if cs[S_STARTED] == 0.0:
         cs[S_FILT], cs[S_FILT + 1] = phi_d, 0.0
         cs[S_FILT + 2], cs[S_FILT + 3] = theta_d, 0.0
         cs[S_STARTED] = 1.0
@@ -138,29 +209,76 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     thr, dthr = cs[S_FILT + 2], cs[S_FILT + 3]
     ddphr = wn * wn * (phi_d - phr) - 2.0 * zeta * wn * dphr
     ddthr = wn * wn * (theta_d - thr) - 2.0 * zeta * wn * dthr
-    psr, dpsr, ddpsr = ref_eval(R, REF_PSI, t)
     # attitude (4.7, 4.14, 4.17): f from (3.26)-(3.28)
     f_phi = (Iyy - Izz) / Ixx * dtheta * dpsi + Im / Ixx * dtheta * Om
     f_theta = (Izz - Ixx) / Iyy * dphi * dpsi - Im / Iyy * dphi * Om
     f_psi = (Ixx - Iyy) / Izz * dphi * dtheta
-    U2 = Ixx * channel(CH_PHI, phr, dphr, ddphr, phi, dphi, f_phi, C, cs, law, switching, info)
-    U3 = Iyy * channel(CH_THETA, thr, dthr, ddthr, theta, dtheta, f_theta, C, cs, law,
-                       switching, info)
-    U4 = Izz * channel(CH_PSI, psr, dpsr, ddpsr, psi, dpsi, f_psi, C, cs, law, switching, info)
+    e_phi, e_theta, e_psi = phr - phi, thr - theta, psr - psi
+    U2 = Ixx * (ddphr - f_phi + channel(CH_PHI, e_phi, dphr - dphi, C, cs, law, switching, info))
+    U3 = Iyy * (ddthr - f_theta + channel(CH_THETA, e_theta, dthr - dtheta, C, cs, law,
+                                          switching, info))
+    U4 = Izz * (ddpsr - f_psi + channel(CH_PSI, e_psi, dpsr - dpsi, C, cs, law, switching, info))
     u[0], u[1], u[2], u[3] = U1, U2, U3, U4
     info[I_PHI_REF], info[I_PHI_REF + 1] = phr, dphr
     info[I_PHI_REF + 2], info[I_PHI_REF + 3] = thr, dthr
     info[I_AX], info[I_AY] = ax, ay
+    info[I_MHAT] = m_hat
     # advance the command filter with its acceleration held over the control
-    # period (as the plant's is), then the integral adaptive law (4.13)
+    # period (as the plant's is)
     cs[S_FILT] = phr + dtc * dphr + 0.5 * dtc * dtc * ddphr
     cs[S_FILT + 1] = dphr + dtc * ddphr
     cs[S_FILT + 2] = thr + dtc * dthr + 0.5 * dtc * dtc * ddthr
     cs[S_FILT + 3] = dthr + dtc * ddthr
-    if law == LAW_INTEGRAL:
-        for k in range(6):
-            gam = cs[S_GAMMA + k] + dtc * abs(info[I_S + k]) / C[C_BETA + k]
-            cs[S_GAMMA + k] = min(gam, C[C_GMAX + k])
+    # adaptation and integrals, frozen while the actuators saturate (if asked):
+    # FREEZE_ALL on the kernel's saturation flag of the last command; FREEZE_CHANNEL
+    # per channel, from the allocation this command needs (controller's model)
+    fz_rp, fz_psi, fz_z, fz_xy = False, False, False, False
+    if C[C_FREEZE] == FREEZE_ALL and cs[S_SAT] > 0.5:
+        return
+    if C[C_FREEZE] == FREEZE_CHANNEL:
+        fz_rp, fz_psi, fz_z = allocation_limits(U1, U2, U3, U4, C[A_B], C[A_D], C[A_L],
+                                                C[A_WMAX] * C[A_WMAX])
+        fz_xy = fz_rp or capped or abs(phi_d) >= tmax or abs(theta_d) >= tmax
+    tmp_e = (e_phi, e_theta, e_psi, e_z, e_x, e_y)
+    for k in range(6):
+        if channel_frozen(k, fz_rp, fz_psi, fz_z, fz_xy):
+            continue
+        cs[S_INT + k] += dtc * tmp_e[k]
+        if law == LAW_INTEGRAL:   # (4.13), with leakage sigma and dead zone
+            drive = max(abs(info[I_S + k]) - C[C_DEAD + k], 0.0)
+            gam = cs[S_GAMMA + k] + dtc * (drive - C[C_SIGMA + k] * cs[S_GAMMA + k]) / C[C_BETA + k]
+            cs[S_GAMMA + k] = min(max(gam, 0.0), C[C_GMAX + k])
+    if C[C_GAMMA_M] > 0.0 and not fz_z:
+        m_new = m_hat + dtc * C[C_GAMMA_M] * info[I_S + CH_Z] * (g + az)
+        cs[S_MHAT] = min(max(m_new, C[C_M_LO]), C[C_M_HI])
+
+
+@jitable
+def channel_frozen(k, fz_rp, fz_psi, fz_z, fz_xy):
+    if k == CH_PHI or k == CH_THETA:
+        return fz_rp
+    if k == CH_PSI:
+        return fz_psi
+    if k == CH_Z:
+        return fz_z
+    return fz_xy
+
+
+@jitable
+def allocation_limits(U1, U2, U3, U4, b, d, L, W):
+    """Which demands a priority allocation (roll/pitch, then yaw, then
+    collective, squared speeds in [0, W]) cannot meet: (roll/pitch, yaw,
+    collective).  The same tests as the kernel's ``allocate_priority``."""
+    a1 = U3 / (2.0 * b * L)
+    a2 = -U2 / (2.0 * b * L)
+    y = U4 / (4.0 * d)
+    rp = 2.0 * max(abs(a1), abs(a2)) > W
+    qmax = max(a1 - y, a2 + y, -a1 - y, -a2 + y)
+    qmin = min(a1 - y, a2 + y, -a1 - y, -a2 + y)
+    yaw = rp or (qmax - qmin > W)
+    c = U1 / (4.0 * b)
+    coll = yaw or c < -qmin or c > W - qmax
+    return rp, yaw, coll
 
 
 @jitable
@@ -184,50 +302,89 @@ def control_update(kind, t, dtc, obs, Om, R, C, law, switching, cs, u):
 # --- configuration and the state-passing Python API --------------------------
 
 class ControllerConfig(BaseModel):
-    """Which controller, its gains and options (validated)."""
+    """Which controller and its options (the gains are a :class:`Gains`)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
-    name: str = Field("asmc", description="asmc | smc | openloop")
+    name: str = Field("asmc", description="asmc | smc | asmc-physical | openloop")
     adaptive_law: str = Field("integral", description="integral | proportional | fixed")
-    switching: str = Field("tanh", description="tanh | sign")
+    switching: str | None = Field(None, description="tanh | sign (default: sign for smc)")
     filter_wn: float = Field(60.0, gt=0, allow_inf_nan=False)
     filter_zeta: float = Field(1.0, gt=0, allow_inf_nan=False)
     tilt_max: float = Field(1.2, gt=0, lt=math.pi / 2)
     rotor_speeds: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    gamma_m: float = Field(0.0, ge=0, allow_inf_nan=False,
+                           description="mass adaptation rate [kg s^2/m^2], 0 = off")
+    m_bounds: tuple[float, float] = (0.05, 10.0)
+    thrust_tilt: bool = Field(False, description="limit the tilt to the thrust available")
+    freeze_on_saturation: bool = False
+    allocation: str = Field("clamp", description="clamp | priority (rotor actuator)")
+    noise: tuple[float, float, float, float] = Field(
+        (0.0, 0.0, 0.0, 0.0), description="sensor noise std: angle [rad], rate [rad/s], "
+                                           "position [m], velocity [m/s]")
+    delay: int = Field(0, ge=0, le=MAX_DELAY - 1, description="measurement delay [control periods]")
+    prefilter: float = Field(0.0, ge=0, allow_inf_nan=False,
+                             description="initial-error prefilter rate [rad/s], 0 = off")
+    lift_height: float = Field(0.0, ge=0, allow_inf_nan=False,
+                               description="hold the horizontal loop until this height "
+                                           "above the start [m], 0 = off")
+    antiwindup: str = Field("all", description="all | channel: with freeze_on_saturation, "
+                                               "freeze everything on the kernel's flag or "
+                                               "only the channels whose demand cannot be met")
 
-    def codes(self) -> tuple[int, int, int]:
+    def resolved_switching(self) -> str:
+        return self.switching or ("sign" if self.name == "smc" else "tanh")
+
+    def codes(self) -> tuple[int, int, int, int]:
+        """(kind, law, switching, allocation) codes."""
         from ..errors import QuadsmcError
         for key, table, val in (("name", CTRL_CODES, self.name),
                                 ("adaptive_law", LAW_CODES, self.adaptive_law),
-                                ("switching", SW_CODES, self.switching)):
+                                ("switching", SW_CODES, self.resolved_switching()),
+                                ("allocation", ALLOC_CODES, self.allocation)):
             if val not in table:
                 raise QuadsmcError(f"controller.{key} = {val!r}: unknown; allowed: "
                                    f"{', '.join(table)}")
         law = LAW_FIXED if self.name == "smc" else LAW_CODES[self.adaptive_law]
-        return CTRL_CODES[self.name], law, SW_CODES[self.switching]
+        return (CTRL_CODES[self.name], law, SW_CODES[self.resolved_switching()],
+                ALLOC_CODES[self.allocation])
 
-    def to_array(self, model: Airframe, gains: Gains) -> np.ndarray:
+    def to_array(self, model: Airframe, gains: Gains, seed: int = 0) -> np.ndarray:
         C = np.zeros(N_C)
         C[:N_AIRFRAME] = model.to_array()
         for off, name in ((C_LAM, "lam"), (C_BETA, "beta"), (C_K, "K"), (C_EPS, "eps"),
-                          (C_GAMMA0, "gamma0"), (C_GMAX, "gamma_max")):
+                          (C_GAMMA0, "gamma0"), (C_GMAX, "gamma_max"), (C_KP, "kp"),
+                          (C_KI, "ki"), (C_SIGMA, "sigma"), (C_DEAD, "dead")):
             C[off:off + 6] = gains.vector(name)
         C[C_FILT_WN], C[C_FILT_ZETA], C[C_TILT_MAX] = self.filter_wn, self.filter_zeta, self.tilt_max
         C[C_W_OPEN:C_W_OPEN + 4] = self.rotor_speeds
+        C[C_GAMMA_M] = self.gamma_m
+        C[C_M_LO], C[C_M_HI] = self.m_bounds
+        C[C_THRUST_TILT] = float(self.thrust_tilt)
+        if self.antiwindup not in ("all", "channel"):
+            from ..errors import QuadsmcError
+            raise QuadsmcError(f"controller.antiwindup = {self.antiwindup!r}: unknown; "
+                               "allowed: all, channel")
+        C[C_FREEZE] = (0.0 if not self.freeze_on_saturation else
+                       FREEZE_ALL if self.antiwindup == "all" else FREEZE_CHANNEL)
+        C[C_NOISE:C_NOISE + 4] = self.noise
+        C[C_DELAY] = self.delay
+        C[C_SEED] = seed
+        C[C_PREFILTER] = self.prefilter
+        C[C_LIFT] = self.lift_height
         return C
 
 
 class Controller:
     """A controller as data: ``init() -> state``, ``step(t, obs, state) -> (u, state, info)``.
 
-    The state (adaptive gains, command-filter states) is passed in and
-    returned; nothing is hidden in attributes.  The compiled kernel calls the
-    same ``control_update``.
+    The state (adaptive gains, command-filter states, integrals, mass
+    estimate) is passed in and returned; nothing is hidden in attributes.
+    The compiled kernel calls the same ``control_update``.
     """
 
     def __init__(self, config: ControllerConfig, model: Airframe, gains: Gains,
                  reference, dt_control: float):
-        self.kind, self.law, self.switching = config.codes()
+        self.kind, self.law, self.switching, self.allocation = config.codes()
         self.C = config.to_array(model, gains)
         self.R = reference.to_array()
         self.dtc = float(dt_control)
@@ -241,3 +398,6 @@ class Controller:
         control_update(self.kind, float(t), self.dtc, np.asarray(obs, dtype=np.float64),
                        float(Omega), self.R, self.C, self.law, self.switching, cs, u)
         return u[:4].copy(), cs, u[4:].copy()
+
+
+__all__ = ["Controller", "ControllerConfig", "control_update", "S_SAT"]

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ..jit import jitable
+from ..jit import jitable, jitable_inline
 from ..params import (A_G, A_GC, A_GK, A_IM, A_IXX, A_IYY, A_IZZ, A_M, Airframe)
 from ..state import (DPHI, DPSI, DTHETA, DX, DY, DZ, NE_P, NE_PHI, NE_PSI, NE_Q,
                      NE_R, NE_THETA, NE_U, NE_V, NE_W, NE_X, NE_Y, NE_Z, NX, PHI,
@@ -22,18 +22,19 @@ from ..state import (DPHI, DPSI, DTHETA, DX, DY, DZ, NE_P, NE_PHI, NE_PSI, NE_Q,
 
 
 @jitable
-def ground_force(z, vx, vy, vz, P):
+def ground_force(ground, z, vx, vy, vz, k, c):
     """Landing-gear force (3.14-3.15) in the world frame, the ground at z = 0:
-    a spring-damper that only pushes, with viscous friction while in contact."""
-    if z >= 0.0:
+    a spring-damper that only pushes, with viscous friction while in contact
+    (zero when ``ground`` is off or above the ground)."""
+    if not ground or z >= 0.0:
         return 0.0, 0.0, 0.0
-    fz = -P[A_GK] * z - P[A_GC] * vz
+    fz = -k * z - c * vz
     if fz < 0.0:
         fz = 0.0
-    return -P[A_GC] * vx, -P[A_GC] * vy, fz
+    return -c * vx, -c * vy, fz
 
 
-@jitable
+@jitable_inline
 def reduced_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out):
     """The thesis's reduced model (3.26)-(3.31), z up, into ``out[0:12]``."""
     m, g = P[A_M], P[A_G]
@@ -48,9 +49,7 @@ def reduced_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, ou
     out[DTHETA] = (Izz - Ixx) / Iyy * dphi * dpsi - dphi * Im / Iyy * Om + U3 / Iyy + d_theta
     out[PSI] = dpsi
     out[DPSI] = (Ixx - Iyy) / Izz * dphi * dtheta + U4 / Izz + d_psi
-    gx, gy, gz = 0.0, 0.0, 0.0
-    if ground:
-        gx, gy, gz = ground_force(x[Z], x[DX], x[DY], x[DZ], P)
+    gx, gy, gz = ground_force(ground, x[Z], x[DX], x[DY], x[DZ], P[A_GK], P[A_GC])
     a = U1 / m
     out[Z] = x[DZ]
     out[DZ] = -g + cphi * cth * a + d_z + gz / m
@@ -81,7 +80,7 @@ def euler_rates(phi, theta, p, q, r):
             (sphi * q + cphi * r) / cth)
 
 
-@jitable
+@jitable_inline
 def newton_euler_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out):
     """Newton-Euler model (3.8)-(3.23) into ``out[0:12]``.
 
@@ -101,9 +100,7 @@ def newton_euler_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, groun
     vz = r31 * u + r32 * v + r33 * w
     out[NE_X], out[NE_Y], out[NE_Z] = vx, vy, vz
     # world-frame specific forces other than thrust: gravity, ground, d_z
-    fx, fy, fz = 0.0, 0.0, 0.0
-    if ground:
-        fx, fy, fz = ground_force(x[NE_Z], vx, vy, vz, P)
+    fx, fy, fz = ground_force(ground, x[NE_Z], vx, vy, vz, P[A_GK], P[A_GC])
     ax, ay, az = fx / m, fy / m, fz / m - g + d_z
     # R^T a_world + thrust/m - omega x v_b
     out[NE_U] = r * v - q * w + r11 * ax + r21 * ay + r31 * az
@@ -116,7 +113,7 @@ def newton_euler_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, groun
     out[NE_R] = ((Ixx - Iyy) * p * q + U4) / Izz + d_psi
 
 
-@jitable
+@jitable_inline
 def plant_rhs(model, x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out):
     if model == MODEL_REDUCED:
         reduced_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out)

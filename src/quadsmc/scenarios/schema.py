@@ -19,7 +19,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..disturbance import StepDisturbance
 from ..errors import QuadsmcError, one_line
-from ..params import AIRFRAME_PRESETS, GAIN_PRESETS, Airframe, Gains, airframe, gains
+from ..control.asmc import ControllerConfig
+from ..params import (AIRFRAME_PRESETS, GAIN_FIELDS, GAIN_PRESETS, Airframe, Gains, airframe,
+                      gains)
 from ..reference import Reference
 
 MODES = ("ideal", "physical")
@@ -46,22 +48,33 @@ class ParamsSection(BaseModel):
         return dict(self.model_extra or {})
 
 
-class ControllerSection(_Strict):
-    name: Literal["asmc", "smc", "openloop"] = "asmc"
-    gains: str = "thesis-table-5.2"
+ChannelGains = dict[str, float] | float
+
+
+class ControllerSection(ControllerConfig):
+    """``[controller]``: the controller's options, a gain preset plus
+    per-channel overrides (a table such as ``lam = { z = 30 }`` or one number
+    for every channel), and what the controller believes of the airframe."""
+
+    name: Literal["asmc", "smc", "asmc-physical", "openloop"] = "asmc"
     adaptive_law: Literal["integral", "proportional", "fixed"] = "integral"
-    switching: Literal["tanh", "sign"] | None = None   # default: tanh (asmc), sign (smc)
-    filter_wn: float = Field(60.0, gt=0, allow_inf_nan=False)
-    filter_zeta: float = Field(1.0, gt=0, allow_inf_nan=False)
-    tilt_max: float = Field(1.2, gt=0, lt=1.5707963267948966)
-    rotor_speeds: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-    lam: dict[str, float] = {}
-    beta: dict[str, float] = {}
-    K: dict[str, float] = {}
-    eps: dict[str, float] | float = {}
-    gamma0: dict[str, float] = {}
-    gamma_max: dict[str, float] = {}
+    switching: Literal["tanh", "sign"] | None = None
+    allocation: Literal["clamp", "priority"] = "clamp"
+    gains: str = "thesis-table-5.2"
+    lam: ChannelGains = {}
+    beta: ChannelGains = {}
+    K: ChannelGains = {}
+    eps: ChannelGains = {}
+    gamma0: ChannelGains = {}
+    gamma_max: ChannelGains = {}
+    kp: ChannelGains = {}
+    ki: ChannelGains = {}
+    sigma: ChannelGains = {}
+    dead: ChannelGains = {}
     model: dict[str, float] = {}    # what the controller believes, if not the nominal airframe
+
+    def config(self) -> ControllerConfig:
+        return ControllerConfig(**{k: getattr(self, k) for k in ControllerConfig.model_fields})
 
 
 class Envelope(_Strict):
@@ -118,14 +131,11 @@ class Scenario(_Strict):
 
     def gains(self) -> Gains:
         c = self.controller
-        eps = c.eps if isinstance(c.eps, dict) else c.eps
-        over = {k: v for k, v in dict(lam=c.lam, beta=c.beta, K=c.K, eps=eps, gamma0=c.gamma0,
-                                      gamma_max=c.gamma_max).items() if v != {}}
+        over = {k: getattr(c, k) for k in GAIN_FIELDS if getattr(c, k) != {}}
         return _validated(lambda: gains(c.gains, **over), "controller")
 
     def switching(self) -> str:
-        c = self.controller
-        return c.switching or ("sign" if c.name == "smc" else "tanh")
+        return self.controller.resolved_switching()
 
     def case_list(self) -> list[Case]:
         return list(self.cases) or [Case(name=self.name)]

@@ -16,87 +16,155 @@ import math
 import numpy as np
 
 from ..control.asmc import control_update
-from ..control.layout import I_AX, I_AY, I_GAMMA, I_PHI_REF, I_S, N_INFO, N_S
+from ..control.layout import (ALLOC_PRIORITY, I_AX, I_AY, I_GAMMA, I_MHAT, I_PHI_REF, I_S,
+                              MAX_DELAY, N_INFO, N_S, S_SAT)
 from ..disturbance import dist_eval
-from ..jit import jitable, njit, prange
+from ..jit import jitable, jitable_inline, njit, prange
 from ..model.dynamics import observe_into, plant_rhs
 from ..model.rotors import clamped_speed, mix, unmix_squared
 from ..params import A_B, A_D, A_L, A_TAU, A_WMAX
 from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
 from ..state import (DPHI, DPSI, DTHETA, DX, DY, DZ, NX, PHI, PSI, THETA, W1,
                      X, Y, Z)
-from .layout import (ACT_IDEAL, CFG_ACTUATOR, CFG_CTRL, CFG_GROUND, CFG_LAW,
+from .sensor import sense
+from .layout import (ACT_IDEAL, CFG_ACTUATOR, CFG_ALLOC, CFG_CTRL, CFG_GROUND, CFG_LAW,
                      CFG_MODEL, CFG_SATURATE, CFG_SWITCH, DIVERGED, E_MAX_POS,
                      E_MAX_TILT, E_MAX_VEL, FINISHED, LEFT_ENVELOPE, N_COL)
 
 
 @jitable
+def applied_inputs(act, w1, w2, w3, w4, c1, c2, c3, c4, b, d, L):
+    """(U1..U4, Omega) acting on the body: the command itself (ideal) or the
+    mixer (3.32) of the rotor speeds (rotors)."""
+    if act == ACT_IDEAL:
+        return c1, c2, c3, c4, -w1 + w2 - w3 + w4
+    return mix(w1, w2, w3, w4, b, d, L)
+
+
+@jitable
+def motor_rate(act, cmd, w, tau):
+    """First-order motor lag towards the commanded speed (rotors only)."""
+    if act == ACT_IDEAL or tau <= 0.0:
+        return 0.0
+    return (cmd - w) / tau
+
+
+# Functions marked jitable_inline must stay straight-line code (no variable
+# defined differently in two branches): numba's IR inliner mishandles those.
+
+@jitable_inline
 def actuator_rhs(model, act, x, cmd, P, t, D, ground, out):
     """Plant derivative with the actuator: ideal (U applied as commanded) or
     rotors (U from the rotor speeds; first-order motor lag towards ``cmd``)."""
     d_phi, d_theta, d_psi, d_z = dist_eval(D, t)
-    if act == ACT_IDEAL:
-        U1, U2, U3, U4 = cmd[0], cmd[1], cmd[2], cmd[3]
-        Om = -x[W1] + x[W1 + 1] - x[W1 + 2] + x[W1 + 3]
-        for i in range(4):
-            out[W1 + i] = 0.0
-    else:
-        U1, U2, U3, U4, Om = mix(x[W1], x[W1 + 1], x[W1 + 2], x[W1 + 3],
-                                 P[A_B], P[A_D], P[A_L])
-        tau = P[A_TAU]
-        for i in range(4):
-            out[W1 + i] = (cmd[i] - x[W1 + i]) / tau if tau > 0.0 else 0.0
+    U1, U2, U3, U4, Om = applied_inputs(act, x[W1], x[W1 + 1], x[W1 + 2], x[W1 + 3],
+                                        cmd[0], cmd[1], cmd[2], cmd[3], P[A_B], P[A_D], P[A_L])
+    tau = P[A_TAU]
+    for i in range(4):
+        out[W1 + i] = motor_rate(act, cmd[i], x[W1 + i], tau)
     plant_rhs(model, x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out)
 
 
-@jitable
+@jitable_inline
 def rk4_step(model, act, x, cmd, P, t, dt, D, ground, k1, k2, k3, k4, xt):
-    """One classical RK4 step of ``x`` in place."""
+    """One classical RK4 step of ``x`` in place (the four stages in one loop,
+    so the inlined right-hand side appears once in the compiled code)."""
     n = x.shape[0]
-    actuator_rhs(model, act, x, cmd, P, t, D, ground, k1)
     for i in range(n):
-        xt[i] = x[i] + 0.5 * dt * k1[i]
-    actuator_rhs(model, act, xt, cmd, P, t + 0.5 * dt, D, ground, k2)
-    for i in range(n):
-        xt[i] = x[i] + 0.5 * dt * k2[i]
-    actuator_rhs(model, act, xt, cmd, P, t + 0.5 * dt, D, ground, k3)
-    for i in range(n):
-        xt[i] = x[i] + dt * k3[i]
-    actuator_rhs(model, act, xt, cmd, P, t + dt, D, ground, k4)
+        xt[i] = x[i]
+    ks = (k1, k2, k3, k4)
+    c = (0.0, 0.5, 0.5, 1.0, 1.0)      # stage times; c[stage + 1]: next stage's step
+    for stage in range(4):
+        k = ks[stage]
+        actuator_rhs(model, act, xt, cmd, P, t + c[stage] * dt, D, ground, k)
+        h = c[stage + 1] * dt
+        for i in range(n):
+            xt[i] = x[i] + h * k[i]
     for i in range(n):
         x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @jitable
-def command_actuator(act, saturate, u, P, x, cmd):
-    """Controller output U -> actuator command: U itself (ideal; optionally
-    boxed by 4.24-4.27, with L in the torque limits) or rotor speeds from the
-    inverse mixer clamped to [0, w_max] (rotors).  In ideal mode the rotor
-    slots of ``x`` take the speeds the command implies (for Omega and logs)."""
+def allocate_priority(U1, U2, U3, U4, b, d, L, W):
+    """Squared rotor speeds for (U1..U4) within [0, W] with priorities: roll
+    and pitch torques first, then yaw, then collective thrust (as PX4's mixer
+    desaturates).  Returns the four squares and whether anything gave way."""
+    a1, a2, a3, a4 = U3 / (2.0 * b * L), -U2 / (2.0 * b * L), -U3 / (2.0 * b * L), U2 / (2.0 * b * L)
+    y = U4 / (4.0 * d)
+    sat = False
+    span = max(a1, a2, a3, a4) - min(a1, a2, a3, a4)
+    if span > W:          # roll/pitch alone do not fit: scale them, drop yaw
+        k = W / span
+        a1, a2, a3, a4 = k * a1, k * a2, k * a3, k * a4
+        y = 0.0
+        sat = True
+    # largest share of the yaw demand that fits beside roll/pitch (bisection)
+    q1, q2, q3, q4 = a1 - y, a2 + y, a3 - y, a4 + y
+    if max(q1, q2, q3, q4) - min(q1, q2, q3, q4) > W:
+        lo, hi = 0.0, 1.0
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            ym = mid * y
+            if max(a1 - ym, a2 + ym, a3 - ym, a4 + ym) - min(a1 - ym, a2 + ym, a3 - ym, a4 + ym) > W:
+                hi = mid
+            else:
+                lo = mid
+        ym = lo * y
+        q1, q2, q3, q4 = a1 - ym, a2 + ym, a3 - ym, a4 + ym
+        sat = True
+    # collective: the closest thrust that keeps every square in [0, W]
+    c = U1 / (4.0 * b)
+    c_lo = -min(q1, q2, q3, q4)
+    c_hi = W - max(q1, q2, q3, q4)
+    if c < c_lo:
+        c, sat = c_lo, True
+    elif c > c_hi:
+        c, sat = c_hi, True
+    return c + q1, c + q2, c + q3, c + q4, sat
+
+
+@jitable
+def command_actuator(act, saturate, alloc, u, P, x, cmd):
+    """Controller output U -> actuator command, and whether it saturated.
+
+    ideal: U itself (optionally boxed by 4.24-4.27, with L in the torque
+    limits); the rotor slots of ``x`` take the speeds the command implies
+    (for Omega and the logs).  rotors: speeds from the inverse mixer clamped to
+    [0, w_max] (``clamp``, 4.24-4.27 as rotor limits) or from the priority
+    allocation (``priority``)."""
     b, d, L, wmax = P[A_B], P[A_D], P[A_L], P[A_WMAX]
     U1, U2, U3, U4 = u[0], u[1], u[2], u[3]
+    sat = False
     if act == ACT_IDEAL:
         if saturate:
             t = b * wmax * wmax
-            U1 = min(max(U1, 0.0), 4.0 * t)
-            U2 = min(max(U2, -L * t), L * t)
-            U3 = min(max(U3, -L * t), L * t)
-            U4 = min(max(U4, -2.0 * d * wmax * wmax), 2.0 * d * wmax * wmax)
+            V1 = min(max(U1, 0.0), 4.0 * t)
+            V2 = min(max(U2, -L * t), L * t)
+            V3 = min(max(U3, -L * t), L * t)
+            V4 = min(max(U4, -2.0 * d * wmax * wmax), 2.0 * d * wmax * wmax)
+            sat = V1 != U1 or V2 != U2 or V3 != U3 or V4 != U4
+            U1, U2, U3, U4 = V1, V2, V3, V4
         cmd[0], cmd[1], cmd[2], cmd[3] = U1, U2, U3, U4
         s1, s2, s3, s4 = unmix_squared(U1, U2, U3, U4, b, d, L)
         x[W1] = clamped_speed(s1, math.inf)
         x[W1 + 1] = clamped_speed(s2, math.inf)
         x[W1 + 2] = clamped_speed(s3, math.inf)
         x[W1 + 3] = clamped_speed(s4, math.inf)
+        return sat
+    W = wmax * wmax
+    if alloc == ALLOC_PRIORITY:
+        s1, s2, s3, s4, sat = allocate_priority(U1, U2, U3, U4, b, d, L, W)
     else:
         s1, s2, s3, s4 = unmix_squared(U1, U2, U3, U4, b, d, L)
-        cmd[0] = clamped_speed(s1, wmax)
-        cmd[1] = clamped_speed(s2, wmax)
-        cmd[2] = clamped_speed(s3, wmax)
-        cmd[3] = clamped_speed(s4, wmax)
-        if P[A_TAU] <= 0.0:
-            for i in range(4):
-                x[W1 + i] = cmd[i]
+        sat = (min(s1, s2, s3, s4) < 0.0) or (max(s1, s2, s3, s4) > W)
+    cmd[0] = clamped_speed(s1, wmax)
+    cmd[1] = clamped_speed(s2, wmax)
+    cmd[2] = clamped_speed(s3, wmax)
+    cmd[3] = clamped_speed(s4, wmax)
+    if P[A_TAU] <= 0.0:
+        for i in range(4):
+            x[W1 + i] = cmd[i]
+    return sat
 
 
 @jitable
@@ -114,7 +182,7 @@ def check_status(obs, x, env):
 
 
 @jitable
-def write_row(row, t, obs, x, u, R, act, cmd, P):
+def write_row(row, t, obs, x, u, R, act, cmd, P, sat):
     row[0] = t
     row[1], row[2], row[3] = obs[X], obs[Y], obs[Z]
     row[4], row[5], row[6] = obs[PHI], obs[THETA], obs[PSI]
@@ -139,6 +207,8 @@ def write_row(row, t, obs, x, u, R, act, cmd, P):
         U1, U2, U3, U4, _ = mix(x[W1], x[W1 + 1], x[W1 + 2], x[W1 + 3], P[A_B], P[A_D], P[A_L])
         row[39], row[40], row[41], row[42] = U1, U2, U3, U4
     row[43], row[44] = u[4 + I_AX], u[4 + I_AY]
+    row[45] = u[4 + I_MHAT]
+    row[46] = 1.0 if sat else 0.0
 
 
 @njit(cache=True, parallel=True)
@@ -153,16 +223,22 @@ def simulate_batch(x0, P, C, R, D, cfg, env, dt, n_steps, ctrl_every, log_every,
     for i in prange(n):
         x = x0[i].copy()
         obs = np.zeros(12)
+        meas = np.zeros(12)
+        buf = np.zeros((MAX_DELAY, 12))
         cs = np.zeros(N_S)
         u = np.zeros(4 + N_INFO)
         cmd = np.zeros(4)
         k1, k2, k3, k4, xt = (np.zeros(NX), np.zeros(NX), np.zeros(NX),
                               np.zeros(NX), np.zeros(NX))
+        Pi, Ci, Ri, Di = P[i], C[i], R[i], D[i]
         model, act, ground = cfg[i, CFG_MODEL], cfg[i, CFG_ACTUATOR], cfg[i, CFG_GROUND] != 0
-        kind, law, sw, sat = cfg[i, CFG_CTRL], cfg[i, CFG_LAW], cfg[i, CFG_SWITCH], cfg[i, CFG_SATURATE]
+        kind, law, sw = cfg[i, CFG_CTRL], cfg[i, CFG_LAW], cfg[i, CFG_SWITCH]
+        sat_box, alloc = cfg[i, CFG_SATURATE], cfg[i, CFG_ALLOC]
         dtc = dt * ctrl_every
         st = FINISHED
         rows = 0
+        k_ctrl = 0
+        sat = False
         for step in range(n_steps + 1):
             t = step * dt
             observe_into(model, x, obs)
@@ -171,14 +247,18 @@ def simulate_batch(x0, P, C, R, D, cfg, env, dt, n_steps, ctrl_every, log_every,
                 break
             if step % ctrl_every == 0:
                 Om = -x[W1] + x[W1 + 1] - x[W1 + 2] + x[W1 + 3]
-                control_update(kind, t, dtc, obs, Om, R[i], C[i], law, sw, cs, u)
-                command_actuator(act, sat, u, P[i], x, cmd)
-            if log_every > 0 and step % log_every == 0 and rows < n_log:
-                write_row(log[i, rows], t, obs, x, u, R[i], act, cmd, P[i])
+                sense(obs, Ci, cs, buf, k_ctrl, meas)
+                control_update(kind, t, dtc, meas, Om, Ri, Ci, law, sw, cs, u)
+                sat = command_actuator(act, sat_box, alloc, u, Pi, x, cmd)
+                cs[S_SAT] = 1.0 if sat else 0.0
+                k_ctrl += 1
+            if log_every > 0 and step % log_every == 0:
+                if rows < n_log:
+                    write_row(log[i, rows], t, obs, x, u, Ri, act, cmd, Pi, sat)
                 rows += 1
             if step == n_steps:
                 break
-            rk4_step(model, act, x, cmd, P[i], t, dt, D[i], ground, k1, k2, k3, k4, xt)
+            rk4_step(model, act, x, cmd, Pi, t, dt, Di, ground, k1, k2, k3, k4, xt)
         status[i] = st
         n_valid[i] = rows
 

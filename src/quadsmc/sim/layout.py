@@ -3,8 +3,9 @@
 from ..state import CHANNELS
 
 # integer configuration per vehicle
-CFG_MODEL, CFG_ACTUATOR, CFG_GROUND, CFG_CTRL, CFG_LAW, CFG_SWITCH, CFG_SATURATE = range(7)
-N_CFG = 7
+(CFG_MODEL, CFG_ACTUATOR, CFG_GROUND, CFG_CTRL, CFG_LAW, CFG_SWITCH, CFG_SATURATE,
+ CFG_ALLOC) = range(8)
+N_CFG = 8
 ACT_IDEAL, ACT_ROTORS = 0, 1
 ACTUATOR_CODES = {"ideal": ACT_IDEAL, "rotors": ACT_ROTORS}
 
@@ -23,7 +24,8 @@ COLUMNS = (
      "x_ref", "y_ref", "z_ref", "phi_ref", "theta_ref", "psi_ref")
     + tuple(f"gamma_{c}" for c in CHANNELS)
     + tuple(f"s_{c}" for c in CHANNELS)
-    + ("U1_applied", "U2_applied", "U3_applied", "U4_applied", "ax_cmd", "ay_cmd")
+    + ("U1_applied", "U2_applied", "U3_applied", "U4_applied", "ax_cmd", "ay_cmd", "m_hat",
+       "saturated")
 )
 N_COL = len(COLUMNS)
 COL = {name: i for i, name in enumerate(COLUMNS)}

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
 
-from ..control.asmc import ControllerConfig
 from ..control.layout import N_C
 from ..disturbance import NO_DISTURBANCE, N_DIST, StepDisturbance
 from ..errors import QuadsmcError
@@ -16,7 +15,7 @@ from ..reference import N_REF
 from ..scenarios.schema import Scenario
 from ..state import MODEL_CODES, NX, pack
 from .kernel import simulate_batch
-from .layout import (ACTUATOR_CODES, CFG_ACTUATOR, CFG_CTRL, CFG_GROUND, CFG_LAW,
+from .layout import (ACTUATOR_CODES, CFG_ACTUATOR, CFG_ALLOC, CFG_CTRL, CFG_GROUND, CFG_LAW,
                      CFG_MODEL, CFG_SATURATE, CFG_SWITCH, COLUMNS, N_CFG, N_COL, N_ENV,
                      STATUS_NAMES)
 
@@ -54,6 +53,29 @@ class Batch:
     ctrl_every: int
     log_every: int
 
+    PER_VEHICLE = ("x0", "P", "C", "R", "D", "cfg")
+
+    def __len__(self) -> int:
+        return self.x0.shape[0]
+
+    def take(self, idx) -> "Batch":
+        """The vehicles ``idx`` (an index array or slice) as a new batch."""
+        parts = {k: np.ascontiguousarray(getattr(self, k)[idx]) for k in self.PER_VEHICLE}
+        names = list(np.asarray(self.names, dtype=object)[idx])
+        return replace(self, names=names, **parts)
+
+    @staticmethod
+    def concat(batches: list["Batch"]) -> "Batch":
+        """One batch of several with the same timing (dt, steps, rates)."""
+        first = batches[0]
+        for b in batches[1:]:
+            if (b.dt, b.n_steps, b.ctrl_every, b.log_every) != (
+                    first.dt, first.n_steps, first.ctrl_every, first.log_every):
+                raise QuadsmcError("batches to concatenate need the same dt, duration, "
+                                   "control rate and log rate")
+        parts = {k: np.concatenate([getattr(b, k) for b in batches]) for k in Batch.PER_VEHICLE}
+        return replace(first, names=[n for b in batches for n in b.names], **parts)
+
 
 def _steps(sc: Scenario) -> tuple[int, int, int]:
     n_steps = int(round(sc.duration / sc.dt))
@@ -78,19 +100,16 @@ def build_batch(sc: Scenario) -> Batch:
     cases = sc.case_list()
     n = len(cases)
     n_steps, ctrl_every, log_every = _steps(sc)
-    ctrl = ControllerConfig(name=sc.controller.name, adaptive_law=sc.controller.adaptive_law,
-                            switching=sc.switching(), filter_wn=sc.controller.filter_wn,
-                            filter_zeta=sc.controller.filter_zeta,
-                            tilt_max=sc.controller.tilt_max,
-                            rotor_speeds=sc.controller.rotor_speeds)
-    kind, law, sw = ctrl.codes()
-    C1 = ctrl.to_array(sc.controller_model(), sc.gains())
+    ctrl = sc.controller.config()
+    kind, law, sw, alloc = ctrl.codes()
+    C1 = ctrl.to_array(sc.controller_model(), sc.gains(), seed=sc.seed)
     cfg = np.zeros((n, N_CFG), dtype=np.int64)
     cfg[:, CFG_MODEL] = MODEL_CODES[sc.setting("model")]
     cfg[:, CFG_ACTUATOR] = ACTUATOR_CODES[sc.setting("actuator")]
     cfg[:, CFG_GROUND] = int(sc.setting("ground"))
     cfg[:, CFG_CTRL], cfg[:, CFG_LAW], cfg[:, CFG_SWITCH] = kind, law, sw
     cfg[:, CFG_SATURATE] = int(sc.saturate)
+    cfg[:, CFG_ALLOC] = alloc
     P = np.zeros((n, N_AIRFRAME))
     D = np.zeros((n, N_DIST))
     base_d = sc.disturbance or NO_DISTURBANCE
@@ -107,18 +126,21 @@ def build_batch(sc: Scenario) -> Batch:
                  sc.dt, n_steps, ctrl_every, log_every)
 
 
-def run_batch(b: Batch, reference: bool = False):
-    """Run the kernel (or, with ``reference``, its plain-Python twin)."""
+def run_batch(b: Batch, reference: bool = False, log: bool = True):
+    """Run the kernel (or, with ``reference``, its plain-Python twin).
+
+    Returns ``(log, status, n_valid)``: log[i, :n_valid[i]] are vehicle i's
+    valid rows (``log=False``: no rows are kept, n_valid counts them)."""
     n = b.x0.shape[0]
-    n_log = b.n_steps // b.log_every + 1 if b.log_every > 0 else 0
-    log = np.full((n, n_log, N_COL), np.nan)
+    n_log = b.n_steps // b.log_every + 1 if (b.log_every > 0 and log) else 0
+    rows = np.full((n, n_log, N_COL), np.nan)
     status = np.zeros(n, dtype=np.int64)
     n_valid = np.zeros(n, dtype=np.int64)
     fn = simulate_batch.py_func if reference else simulate_batch
     assert b.C.shape[1] == N_C and b.R.shape[1] == N_REF
     fn(b.x0, b.P, b.C, b.R, b.D, b.cfg, b.env, b.dt, b.n_steps, b.ctrl_every, b.log_every,
-       log, status, n_valid)
-    return log, status, n_valid
+       rows, status, n_valid)
+    return rows, status, n_valid
 
 
 def simulate(sc: Scenario, reference: bool = False) -> list[SimResult]:
