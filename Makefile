@@ -19,5 +19,9 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+bench: $(STAMP)
+	$(BIN)/python -m pip install -q -e '.[test,bench]'
+	$(BIN)/quadsmc bench
+
 clean:
 	rm -rf $(VENV) quadsmc-out

@@ -138,7 +138,8 @@ def sweep(
     out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
 ) -> None:
     """Sweep a scenario over a grid (and Monte Carlo draws): writes results.parquet
-    (one row per case) and robustness-map.png; an interrupted sweep resumes."""
+    (one row per case: parameters, status, metrics from a 100 Hz log) and
+    robustness-map.png; an interrupted sweep run again resumes."""
     from .sweep import RichProgress, plan_sweep, run_sweep
     try:
         plan = plan_sweep(scenario, sets=set_ or [], mode=mode, grid=grid or [],
@@ -166,6 +167,28 @@ def sweep(
                       f"robustness-map.png ({res['metric']}) in {res['out']} "
                       f"({res['total_s']:.1f} s, simulation {res['sim_s']:.1f} s)",
                       markup=False, highlight=False, soft_wrap=True)
+
+
+@app.command()
+def bench(
+    out: Annotated[Path, typer.Option(help="output folder (bench.json)")] = Path("quadsmc-out/bench"),
+    quick: Annotated[bool, typer.Option(help="tiny horizons and batch: a smoke test, the "
+                                             "numbers mean nothing")] = False,
+) -> None:
+    """Speed benchmark: the thesis ASMC closed loop (thesis-nominal, RK4 at 1 kHz) in
+    plain Python, scipy solve_ivp, the quadsmc kernel (1 and 1000 vehicles) and, with
+    the optional extra 'bench', RotorPy; prints vehicle-steps/s and ratios, writes
+    bench.json (needs the source checkout's benchmarks/ folder)."""
+    from .bench import run_bench
+    try:
+        _, shown = run_bench(out, quick=quick, progress=lambda m: err_console.print(
+            m, markup=False, highlight=False, soft_wrap=True))
+    except QuadsmcError as err:
+        _fail(str(err))
+    for item in shown:
+        out_console.print(item, soft_wrap=isinstance(item, str))
+    out_console.print(f"bench.json written to {out}", markup=False, highlight=False,
+                      soft_wrap=True)
 
 
 def main() -> None:

@@ -10,6 +10,8 @@ import uuid
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
+
 from .errors import QuadsmcError
 
 
@@ -28,6 +30,35 @@ def _clean(obj):
 def write_json(path: Path, data) -> None:
     """JSON with non-finite numbers (inf: never settled) written as null."""
     Path(path).write_text(json.dumps(_clean(data), indent=2, allow_nan=False) + "\n")
+
+
+_CSV_PLAIN = set(",\"\r\n")
+_CSV_CHUNK = 4096   # rows formatted per string operation (bounds the memory used)
+
+
+def write_csv(path: Path, df, float_format: str = "%.9g") -> None:
+    """``df.to_csv(path, index=False, float_format=float_format)``, the same
+    bytes, several times faster for a frame of float64 columns (the
+    trajectories): the whole table goes through one C-level ``%`` per chunk
+    instead of one Python call per value.  Anything else goes to pandas."""
+    names = [str(c) for c in df.columns]
+    plain = (len(names) > 0 and all(dt == np.float64 for dt in df.dtypes)
+             and not any(_CSV_PLAIN & set(n) for n in names))
+    if not plain:
+        df.to_csv(path, index=False, float_format=float_format)
+        return
+    values = df.to_numpy(dtype=np.float64)
+    eol = os.linesep
+    row = ",".join([float_format] * values.shape[1]) + eol
+    with open(path, "w", newline="") as fh:
+        fh.write(",".join(names) + eol)
+        for start in range(0, values.shape[0], _CSV_CHUNK):
+            block = values[start:start + _CSV_CHUNK]
+            text = (row * block.shape[0]) % tuple(block.ravel().tolist())
+            if np.isnan(block).any():
+                # pandas writes NaN as an empty field; no number's text holds "nan"
+                text = text.replace("nan", "")
+            fh.write(text)
 
 
 def refuse_cwd(out: Path) -> None:

@@ -21,9 +21,14 @@ from numba import njit, prange  # noqa: F401  (re-exported)
 from numba.extending import register_jitable
 
 
+#: numpy's error model: a division by zero gives inf/nan instead of raising,
+#: which spares a branch per division (inputs are validated upstream)
+JIT_OPTIONS = {"error_model": "numpy"}
+
+
 def jitable(fn):
     """A helper: plain Python from Python, compiled when a kernel calls it."""
-    return register_jitable(fn)
+    return register_jitable(**JIT_OPTIONS)(fn)
 
 
 def jitable_inline(fn):
@@ -32,4 +37,18 @@ def jitable_inline(fn):
     arguments on every call (a large share of a step's cost).  Use it for
     small functions with one call site per step: inlining multiplies compile
     time by the number of call sites."""
-    return register_jitable(inline="always")(fn)
+    return register_jitable(inline="always", **JIT_OPTIONS)(fn)
+
+
+def _source_key() -> str:
+    h = hashlib.sha1()
+    root = Path(__file__).parent
+    for f in sorted(root.rglob("*.py")):
+        h.update(f.relative_to(root).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    numba.config.CACHE_DIR = str(base / "quadsmc" / f"numba-{_source_key()}")

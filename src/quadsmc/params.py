@@ -124,10 +124,14 @@ GAIN_PRESETS: dict[str, dict] = {
     # the rotors and 20 ms motors can follow, a proportional reaching term,
     # integral action, a bounded, leaky integral adaptive gain
     "physical-asmc": {
-        "lam": {"phi": 20.0, "theta": 20.0, "psi": 8.0, "z": 4.0, "x": 4.0, "y": 4.0},
-        "kp": {"phi": 20.0, "theta": 20.0, "psi": 8.0, "z": 4.0, "x": 4.0, "y": 4.0},
-        "ki": {"phi": 40.0, "theta": 40.0, "psi": 8.0, "z": 4.0, "x": 4.0, "y": 4.0},
-        "beta": {"phi": 0.5, "theta": 0.5, "psi": 0.5, "z": 0.5, "x": 0.5, "y": 0.5},
+        # chosen by a batched random search (docs/physical-asmc.md): an attitude
+        # loop slow enough for the 20 ms motors, a stiff yaw reaching term for the
+        # 1.8 rad/s^2 yaw wind, a soft z surface whose integral is small (the mass
+        # estimate carries the weight), a PI-like horizontal loop
+        "lam": {"phi": 32.2, "theta": 32.2, "psi": 6.51, "z": 2.50, "x": 1.85, "y": 1.85},
+        "kp": {"phi": 10.1, "theta": 10.1, "psi": 39.7, "z": 3.66, "x": 7.61, "y": 7.61},
+        "ki": {"phi": 11.1, "theta": 11.1, "psi": 5.86, "z": 0.543, "x": 7.53, "y": 7.53},
+        "beta": 0.157,
         "eps": {"phi": 0.5, "theta": 0.5, "psi": 0.5, "z": 0.3, "x": 0.3, "y": 0.3},
         "sigma": 0.1,
         "dead": 0.01,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .errors import QuadsmcError
-from .io import atomic_dir, refuse_cwd, write_json
+from .io import atomic_dir, refuse_cwd, write_csv, write_json
 from .metrics import flight_metrics
 from .scenarios.schema import Scenario, load
 from .sim.runner import SimResult, simulate
@@ -36,7 +36,7 @@ def write_results(results: list[SimResult], out: Path) -> list[dict]:
         for r, s in zip(results, summaries):
             folder = tmp if len(results) == 1 else tmp / r.case
             folder.mkdir(exist_ok=True)
-            r.data.to_csv(folder / "trajectory.csv", index=False, float_format="%.9g")
+            write_csv(folder / "trajectory.csv", r.data)
             write_json(folder / "metrics.json", s)
     return summaries
 

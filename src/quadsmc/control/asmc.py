@@ -51,12 +51,12 @@ from ..state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, DPHI, DPSI,
                      DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z)
 from .layout import (ALLOC_CODES, C_BETA, C_DEAD, C_DELAY, C_EPS, C_FILT_WN,
                      C_FILT_ZETA, C_FREEZE, C_GAMMA0, C_GAMMA_M, C_GMAX, C_K, C_KI,
-                     C_KP, C_LAM, C_LIFT, C_M_HI, C_M_LO, C_NOISE, C_PREFILTER, C_SEED, C_SIGMA,
+                     C_KP, C_LAM, C_LIFT, C_TCAP, C_M_HI, C_M_LO, C_NOISE, C_PREFILTER, C_SEED, C_SIGMA,
                      C_THRUST_TILT, C_TILT_MAX, C_W_OPEN, CTRL_CODES, CTRL_OPENLOOP,
                      I_AX, I_AY, I_GAMMA, I_MHAT, I_PHI_REF, I_S, LAW_CODES,
                      LAW_FIXED, LAW_INTEGRAL, LAW_PROPORTIONAL, MAX_DELAY, N_C,
                      N_INFO, N_S, S_AIR, S_DE0, S_E0, S_FILT, S_GAMMA, S_INT, S_MHAT,
-                     S_SAT, S_STARTED, S_T0, S_T0XY, S_Z0, FREEZE_ALL, FREEZE_CHANNEL,
+                     S_SAT, S_DDE0, S_STARTED, S_T0, S_T0XY, S_Z0, FREEZE_ALL, FREEZE_CHANNEL,
                      SW_CODES, SW_TANH)
 
 
@@ -84,17 +84,18 @@ def switch(z, switching):
 
 
 @jitable
-def prefilter_offset(e0, de0, w, tau):
+def prefilter_offset(e0, de0, dde0, w, tau):
     """Offset o(tau) = (A + B tau + Cq tau^2) exp(-w tau) and its two
     derivatives: a third-order (triple-pole) decay of the initial error with
-    o(0) = e0, o'(0) = de0 and o''(0) = 0.  The controller tracks r - o, whose
-    error starts at zero with zero rate, and whose acceleration starts at the
-    true reference's (no step in the demanded acceleration at t = 0)."""
+    o(0) = e0, o'(0) = de0 and o''(0) = dde0, the reference's acceleration at
+    the start (the vehicle starts at rest).  The controller tracks r - o,
+    whose error starts at zero with zero rate and whose acceleration starts at
+    zero: no step in the demanded acceleration when the loop starts."""
     if w <= 0.0:
         return 0.0, 0.0, 0.0
     A = e0
     B = de0 + w * e0
-    Cq = w * B - 0.5 * w * w * A
+    Cq = 0.5 * dde0 + w * B - 0.5 * w * w * A
     ex = math.exp(-w * tau)
     P = A + (B + Cq * tau) * tau
     dP = B + 2.0 * Cq * tau
@@ -132,6 +133,7 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
         cs[S_E0 + 1], cs[S_DE0 + 1] = yr - obs[Y], dyr - obs[DY]
         cs[S_E0 + 2], cs[S_DE0 + 2] = zr - obs[Z], dzr - obs[DZ]
         cs[S_E0 + 3], cs[S_DE0 + 3] = psr - obs[PSI], dpsr - obs[DPSI]
+        cs[S_DDE0], cs[S_DDE0 + 1], cs[S_DDE0 + 2], cs[S_DDE0 + 3] = ddxr, ddyr, ddzr, ddpsr
         cs[S_T0XY] = t
         cs[S_Z0] = obs[Z]
         cs[S_AIR] = 0.0
@@ -144,18 +146,19 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
         else:
             cs[S_E0], cs[S_DE0] = xr - obs[X], dxr - obs[DX]
             cs[S_E0 + 1], cs[S_DE0 + 1] = yr - obs[Y], dyr - obs[DY]
+            cs[S_DDE0], cs[S_DDE0 + 1] = ddxr, ddyr
             cs[S_T0XY] = t
             cs[S_INT + CH_X], cs[S_INT + CH_Y] = 0.0, 0.0
             cs[S_GAMMA + CH_X], cs[S_GAMMA + CH_Y] = C[C_GAMMA0 + CH_X], C[C_GAMMA0 + CH_Y]
     wp, tau, tau_xy = C[C_PREFILTER], t - cs[S_T0], t - cs[S_T0XY]
     if wp > 0.0:   # track r - o: the initial errors decay smoothly
-        o, do, ddo = prefilter_offset(cs[S_E0], cs[S_DE0], wp, tau_xy)
+        o, do, ddo = prefilter_offset(cs[S_E0], cs[S_DE0], cs[S_DDE0], wp, tau_xy)
         xr, dxr, ddxr = xr - o, dxr - do, ddxr - ddo
-        o, do, ddo = prefilter_offset(cs[S_E0 + 1], cs[S_DE0 + 1], wp, tau_xy)
+        o, do, ddo = prefilter_offset(cs[S_E0 + 1], cs[S_DE0 + 1], cs[S_DDE0 + 1], wp, tau_xy)
         yr, dyr, ddyr = yr - o, dyr - do, ddyr - ddo
-        o, do, ddo = prefilter_offset(cs[S_E0 + 2], cs[S_DE0 + 2], wp, tau)
+        o, do, ddo = prefilter_offset(cs[S_E0 + 2], cs[S_DE0 + 2], cs[S_DDE0 + 2], wp, tau)
         zr, dzr, ddzr = zr - o, dzr - do, ddzr - ddo
-        o, do, ddo = prefilter_offset(cs[S_E0 + 3], cs[S_DE0 + 3], wp, tau)
+        o, do, ddo = prefilter_offset(cs[S_E0 + 3], cs[S_DE0 + 3], cs[S_DDE0 + 3], wp, tau)
         psr, dpsr, ddpsr = psr - o, dpsr - do, ddpsr - ddo
     g = C[A_G]
     m_hat = cs[S_MHAT]
@@ -167,6 +170,14 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     ax = ddxr + channel(CH_X, e_x, dxr - obs[DX], C, cs, law, switching, info)
     ay = ddyr + channel(CH_Y, e_y, dyr - obs[DY], C, cs, law, switching, info)
     az = ddzr + channel(CH_Z, e_z, dzr - obs[DZ], C, cs, law, switching, info)
+    if C[C_LIFT] > 0.0 and cs[S_AIR] == 0.0:   # on the ground: stay level
+        ax, ay = 0.0, 0.0
+    # rotors cannot pull down: with thrust_tilt the vertical demand is bounded
+    # below by -0.9 g (thrust >= 0.1 m g), and the thrust law, its mass
+    # regressor and the tilt all see the bounded demand
+    z_floor = C[C_THRUST_TILT] > 0.0 and az < -0.9 * g
+    if z_floor:
+        az = -0.9 * g
     # U1 (4.21) with b_z = cos(phi) cos(theta) / m
     tilt = math.cos(phi) * math.cos(theta)
     if tilt < 0.05:
@@ -182,6 +193,11 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     gz = abs(gz) if sg > 0.0 or C[C_THRUST_TILT] <= 0.0 else 0.0
     if gz < 0.1 * g:
         gz = 0.1 * g
+    if C[C_THRUST_TILT] > 0.0 and gz < 0.5 * g:
+        # a small vertical demand (descending, or a light vehicle whose thrust
+        # the controller overestimates) must not turn a small horizontal
+        # demand into a large tilt: the direction is taken at g/2
+        gz = 0.5 * g
     hx, hy = sg * ax, sg * ay
     tmax = C[C_TILT_MAX]
     capped = False
@@ -218,6 +234,21 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     U3 = Iyy * (ddthr - f_theta + channel(CH_THETA, e_theta, dthr - dtheta, C, cs, law,
                                           switching, info))
     U4 = Izz * (ddpsr - f_psi + channel(CH_PSI, e_psi, dpsr - dpsi, C, cs, law, switching, info))
+    # torque cap: the torques a thrust of U1 leaves room for without the
+    # allocation raising the collective (a light vehicle, or a descent, would
+    # otherwise be pushed up by its own attitude demands)
+    tcap = C[C_TCAP]
+    t_clip = False
+    y_clip = False
+    if tcap > 0.0:
+        u1p = max(U1, 0.0)
+        lim_rp = tcap * C[A_L] * u1p / 2.0 + 1e-9
+        lim_y = tcap * C[A_D] * u1p / (2.0 * C[A_B]) + 1e-9
+        t_clip = abs(U2) > lim_rp or abs(U3) > lim_rp
+        y_clip = abs(U4) > lim_y
+        U2 = min(max(U2, -lim_rp), lim_rp)
+        U3 = min(max(U3, -lim_rp), lim_rp)
+        U4 = min(max(U4, -lim_y), lim_y)
     u[0], u[1], u[2], u[3] = U1, U2, U3, U4
     info[I_PHI_REF], info[I_PHI_REF + 1] = phr, dphr
     info[I_PHI_REF + 2], info[I_PHI_REF + 3] = thr, dthr
@@ -232,13 +263,21 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     # adaptation and integrals, frozen while the actuators saturate (if asked):
     # FREEZE_ALL on the kernel's saturation flag of the last command; FREEZE_CHANNEL
     # per channel, from the allocation this command needs (controller's model)
-    fz_rp, fz_psi, fz_z, fz_xy = False, False, False, False
+    # (the collective one-sided: only updates that would push the thrust demand
+    # further past the limit it is at are held: conditional integration)
+    fz_rp, fz_psi, coll, fz_xy = False, False, 0.0, False
     if C[C_FREEZE] == FREEZE_ALL and cs[S_SAT] > 0.5:
         return
     if C[C_FREEZE] == FREEZE_CHANNEL:
-        fz_rp, fz_psi, fz_z = allocation_limits(U1, U2, U3, U4, C[A_B], C[A_D], C[A_L],
+        fz_rp, fz_psi, coll = allocation_limits(U1, U2, U3, U4, C[A_B], C[A_D], C[A_L],
                                                 C[A_WMAX] * C[A_WMAX])
         fz_xy = fz_rp or capped or abs(phi_d) >= tmax or abs(theta_d) >= tmax
+    fz_rp = fz_rp or t_clip
+    fz_psi = fz_psi or y_clip
+    fz_xy = fz_xy or t_clip
+    if z_floor and coll == 0.0:
+        coll = -1.0
+    fz_z = coll * info[I_S + CH_Z] > 0.0
     tmp_e = (e_phi, e_theta, e_psi, e_z, e_x, e_y)
     for k in range(6):
         if channel_frozen(k, fz_rp, fz_psi, fz_z, fz_xy):
@@ -248,7 +287,10 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
             drive = max(abs(info[I_S + k]) - C[C_DEAD + k], 0.0)
             gam = cs[S_GAMMA + k] + dtc * (drive - C[C_SIGMA + k] * cs[S_GAMMA + k]) / C[C_BETA + k]
             cs[S_GAMMA + k] = min(max(gam, 0.0), C[C_GMAX + k])
-    if C[C_GAMMA_M] > 0.0 and not fz_z:
+    # the mass estimate is held only against the upper thrust limit: at the
+    # lower one (a light vehicle whose torques keep the collective up) its
+    # decrease is the needed correction, and the projection bounds it
+    if C[C_GAMMA_M] > 0.0 and not (coll > 0.0 and info[I_S + CH_Z] * (g + az) > 0.0):
         m_new = m_hat + dtc * C[C_GAMMA_M] * info[I_S + CH_Z] * (g + az)
         cs[S_MHAT] = min(max(m_new, C[C_M_LO]), C[C_M_HI])
 
@@ -268,7 +310,8 @@ def channel_frozen(k, fz_rp, fz_psi, fz_z, fz_xy):
 def allocation_limits(U1, U2, U3, U4, b, d, L, W):
     """Which demands a priority allocation (roll/pitch, then yaw, then
     collective, squared speeds in [0, W]) cannot meet: (roll/pitch, yaw,
-    collective).  The same tests as the kernel's ``allocate_priority``."""
+    collective: +1 demand above what is left, -1 below, 0 met).  The same
+    tests as the kernel's ``allocate_priority``."""
     a1 = U3 / (2.0 * b * L)
     a2 = -U2 / (2.0 * b * L)
     y = U4 / (4.0 * d)
@@ -277,7 +320,9 @@ def allocation_limits(U1, U2, U3, U4, b, d, L, W):
     qmin = min(a1 - y, a2 + y, -a1 - y, -a2 + y)
     yaw = rp or (qmax - qmin > W)
     c = U1 / (4.0 * b)
-    coll = yaw or c < -qmin or c > W - qmax
+    coll = 1.0 if c > W - qmax else 0.0
+    if c < -qmin:
+        coll = -1.0
     return rp, yaw, coll
 
 
@@ -317,7 +362,7 @@ class ControllerConfig(BaseModel):
     m_bounds: tuple[float, float] = (0.05, 10.0)
     thrust_tilt: bool = Field(False, description="limit the tilt to the thrust available")
     freeze_on_saturation: bool = False
-    allocation: str = Field("clamp", description="clamp | priority (rotor actuator)")
+    allocation: str = Field("clamp", description="clamp | priority | airmode (rotor actuator)")
     noise: tuple[float, float, float, float] = Field(
         (0.0, 0.0, 0.0, 0.0), description="sensor noise std: angle [rad], rate [rad/s], "
                                            "position [m], velocity [m/s]")
@@ -327,6 +372,9 @@ class ControllerConfig(BaseModel):
     lift_height: float = Field(0.0, ge=0, allow_inf_nan=False,
                                description="hold the horizontal loop until this height "
                                            "above the start [m], 0 = off")
+    torque_cap: float = Field(0.0, ge=0, allow_inf_nan=False,
+                              description="cap the torques at this multiple of what U1 "
+                                          "allows without raising the collective, 0 = off")
     antiwindup: str = Field("all", description="all | channel: with freeze_on_saturation, "
                                                "freeze everything on the kernel's flag or "
                                                "only the channels whose demand cannot be met")
@@ -371,6 +419,7 @@ class ControllerConfig(BaseModel):
         C[C_SEED] = seed
         C[C_PREFILTER] = self.prefilter
         C[C_LIFT] = self.lift_height
+        C[C_TCAP] = self.torque_cap
         return C
 
 

@@ -13,8 +13,12 @@ LAW_CODES = {"integral": LAW_INTEGRAL, "proportional": LAW_PROPORTIONAL, "fixed"
 SW_TANH, SW_SIGN = 0, 1
 SW_CODES = {"tanh": SW_TANH, "sign": SW_SIGN}
 # control allocation (rotor actuator)
-ALLOC_CLAMP, ALLOC_PRIORITY = 0, 1
-ALLOC_CODES = {"clamp": ALLOC_CLAMP, "priority": ALLOC_PRIORITY}
+# clamp: inverse mixer, each rotor clamped (Appendix B); airmode: torques first,
+# the collective raised or lowered to fit them (PX4 with airmode); priority:
+# torques first at the top, but at the bottom the torques shrink with the
+# collective rather than lifting it (PX4 without airmode)
+ALLOC_CLAMP, ALLOC_PRIORITY, ALLOC_AIRMODE = 0, 1, 2
+ALLOC_CODES = {"clamp": ALLOC_CLAMP, "priority": ALLOC_PRIORITY, "airmode": ALLOC_AIRMODE}
 
 # controller parameter vector C: the controller's airframe model first, then
 # blocks of six (one per channel, order of state.CHANNELS)
@@ -42,7 +46,8 @@ C_DELAY = C_NOISE + 4         # measurement delay [control periods]
 C_SEED = C_DELAY + 1          # noise seed
 C_PREFILTER = C_SEED + 1      # initial-error prefilter rate [rad/s], 0 = off
 C_LIFT = C_PREFILTER + 1      # hold the horizontal loop until z - z0 exceeds this [m], 0 = off
-N_C = C_LIFT + 1
+C_TCAP = C_LIFT + 1           # torque cap: |U2|,|U3| <= tcap L U1/2, |U4| <= tcap d U1/(2b); 0 = off
+N_C = C_TCAP + 1
 
 # anti-windup modes (C_FREEZE)
 FREEZE_OFF, FREEZE_ALL, FREEZE_CHANNEL = 0.0, 1.0, 2.0
@@ -61,7 +66,8 @@ S_T0 = 28                      # time of the first update
 S_AIR = 29                     # 1 once airborne (horizontal hold released)
 S_T0XY = 30                    # start time of the x/y prefilter (lift-off)
 S_Z0 = 31                      # initial altitude
-N_S = 32
+S_DDE0 = 32                    # initial reference accelerations of x, y, z, psi (prefilter)
+N_S = 36
 
 # info vector: sliding variables, gains in force, attitude references
 I_S = 0

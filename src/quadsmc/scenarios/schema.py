@@ -59,7 +59,7 @@ class ControllerSection(ControllerConfig):
     name: Literal["asmc", "smc", "asmc-physical", "openloop"] = "asmc"
     adaptive_law: Literal["integral", "proportional", "fixed"] = "integral"
     switching: Literal["tanh", "sign"] | None = None
-    allocation: Literal["clamp", "priority"] = "clamp"
+    allocation: Literal["clamp", "priority", "airmode"] = "clamp"
     gains: str = "thesis-table-5.2"
     lam: ChannelGains = {}
     beta: ChannelGains = {}

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ..control.asmc import control_update
-from ..control.layout import (ALLOC_PRIORITY, I_AX, I_AY, I_GAMMA, I_MHAT, I_PHI_REF, I_S,
+from ..control.layout import (ALLOC_AIRMODE, ALLOC_PRIORITY, I_AX, I_AY, I_GAMMA, I_MHAT, I_PHI_REF, I_S,
                               MAX_DELAY, N_INFO, N_S, S_SAT)
 from ..disturbance import dist_eval
 from ..jit import jitable, jitable_inline, njit, prange
@@ -85,10 +85,13 @@ def rk4_step(model, act, x, cmd, P, t, dt, D, ground, k1, k2, k3, k4, xt):
 
 
 @jitable
-def allocate_priority(U1, U2, U3, U4, b, d, L, W):
+def allocate_priority(U1, U2, U3, U4, b, d, L, W, airmode):
     """Squared rotor speeds for (U1..U4) within [0, W] with priorities: roll
     and pitch torques first, then yaw, then collective thrust (as PX4's mixer
-    desaturates).  Returns the four squares and whether anything gave way."""
+    desaturates).  Where the collective is too low for the torques, ``airmode``
+    raises it; otherwise the torques are scaled down to what the requested
+    collective leaves (torque authority shrinks with thrust).  Returns the four
+    squares and whether anything gave way."""
     a1, a2, a3, a4 = U3 / (2.0 * b * L), -U2 / (2.0 * b * L), -U3 / (2.0 * b * L), U2 / (2.0 * b * L)
     y = U4 / (4.0 * d)
     sat = False
@@ -116,7 +119,12 @@ def allocate_priority(U1, U2, U3, U4, b, d, L, W):
     c = U1 / (4.0 * b)
     c_lo = -min(q1, q2, q3, q4)
     c_hi = W - max(q1, q2, q3, q4)
-    if c < c_lo:
+    if c < c_lo and not airmode:
+        k = max(c, 0.0) / c_lo           # c_lo > 0 here: some share is negative
+        q1, q2, q3, q4 = k * q1, k * q2, k * q3, k * q4
+        c = max(c, 0.0)
+        sat = True
+    elif c < c_lo:
         c, sat = c_lo, True
     elif c > c_hi:
         c, sat = c_hi, True
@@ -152,8 +160,9 @@ def command_actuator(act, saturate, alloc, u, P, x, cmd):
         x[W1 + 3] = clamped_speed(s4, math.inf)
         return sat
     W = wmax * wmax
-    if alloc == ALLOC_PRIORITY:
-        s1, s2, s3, s4, sat = allocate_priority(U1, U2, U3, U4, b, d, L, W)
+    if alloc == ALLOC_PRIORITY or alloc == ALLOC_AIRMODE:
+        s1, s2, s3, s4, sat = allocate_priority(U1, U2, U3, U4, b, d, L, W,
+                                                alloc == ALLOC_AIRMODE)
     else:
         s1, s2, s3, s4 = unmix_squared(U1, U2, U3, U4, b, d, L)
         sat = (min(s1, s2, s3, s4) < 0.0) or (max(s1, s2, s3, s4) > W)
@@ -211,7 +220,7 @@ def write_row(row, t, obs, x, u, R, act, cmd, P, sat):
     row[46] = 1.0 if sat else 0.0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def simulate_batch(x0, P, C, R, D, cfg, env, dt, n_steps, ctrl_every, log_every,
                    log, status, n_valid):
     """Simulate ``x0.shape[0]`` vehicles for ``n_steps`` RK4 steps of ``dt``.
