@@ -22,11 +22,12 @@ def test_reproduce_quick_writes_figures_and_claims(tmp_path):
         assert f.is_file() and f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     assert len(FIGURE_IDS) == 36
     data = json.loads((out / "claims.json").read_text())
-    assert data["quick"] is True and data["modes"] == ["ideal", "physical"]
+    assert data["quick"] is True
+    assert data["modes"] == ["ideal", "physical", "physical-asmc"]
     assert [c["id"] for c in data["claims"]] == CLAIM_IDS
     for c in data["claims"]:
         assert c["claim"] and c["figure"] in FIGURE_IDS
-        for mode in ("ideal", "physical"):
+        for mode in data["modes"]:
             e = c["modes"][mode]
             assert e["verdict"] in VERDICTS, (c["id"], mode, e)
             assert isinstance(e["value"], str) and e["value"]

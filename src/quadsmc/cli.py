@@ -81,7 +81,7 @@ def reproduce(
 ) -> None:
     """Run every thesis scenario in ideal and physical mode; write the figures,
     claims.json / claims.md (C1-C12 measured and judged) and metrics.csv."""
-    from .report.reproduce import MODES, reproduce as run_reproduce
+    from .report.reproduce import CLAIM_MODES as MODES, reproduce as run_reproduce
     try:
         res = run_reproduce(out, quick=quick)
     except QuadsmcError as err:

@@ -21,7 +21,23 @@ THESIS_SCENARIOS = (
     "thesis-smc-nominal", "thesis-smc-wind",
 )
 MODES = ("ideal", "physical")
+#: the physical-flight ASMC's scenarios (physical mode), measured against the
+#: same claims as the thesis scenario they stand in for
+PHYSICAL_ASMC = {"thesis-nominal": "physical-nominal", "thesis-wind": "physical-wind",
+                 "thesis-mass": "physical-mass", "thesis-smc-nominal": "physical-smc-nominal",
+                 "thesis-smc-wind": "physical-smc-wind"}
+NEW = "physical-asmc"
+CLAIM_MODES = MODES + (NEW,)
 QUICK_DURATION = 1.0
+MODE_NOTES = {
+    "ideal": "the thesis's conditions: reduced model, U applied as commanded, thesis gains "
+             "(Table 5.2, Appendix B's adaptive law)",
+    "physical": "the same thesis controller and gains on the Newton-Euler plant, rotor speeds "
+                "clamped to [0, 920] rad/s, 20 ms motor lag, ground contact, 500 Hz control",
+    NEW: "the physical-flight ASMC (docs/physical-asmc.md) in physical mode: scenarios "
+         "physical-nominal, -wind, -mass (0.1-7 kg), and classical SMC retuned to fly "
+         "(physical-smc-*) for C9-C11",
+}
 
 
 def run_all(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES, progress=None):
@@ -29,6 +45,8 @@ def run_all(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES, progre
     results: dict[str, dict[str, list]] = {}
     sets = [f"duration={QUICK_DURATION}"] if quick else []
     jobs = [(s, m) for s in scenarios for m in modes]
+    if "physical" in modes:
+        jobs += [(PHYSICAL_ASMC[s], "physical") for s in scenarios if s in PHYSICAL_ASMC]
     task = progress.add_task("simulating", total=len(jobs)) if progress else None
     for scen, mode in jobs:
         if progress:
@@ -37,6 +55,19 @@ def run_all(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES, progre
         if progress:
             progress.advance(task)
     return results
+
+
+def claim_view(results) -> dict:
+    """results keyed by thesis scenario with a third column: the physical-flight
+    ASMC's scenarios (and the thesis open-loop runs in physical mode)."""
+    view = {}
+    for scen in THESIS_SCENARIOS:
+        by_mode = dict(results.get(scen, {}))
+        new = results.get(PHYSICAL_ASMC.get(scen, scen), {}).get("physical")
+        if new is not None:
+            by_mode[NEW] = new
+        view[scen] = by_mode
+    return view
 
 
 def metrics_table(results) -> pd.DataFrame:
@@ -64,13 +95,14 @@ def reproduce(out: Path, quick: bool = False, show_progress: bool = True) -> dic
         task = progress.add_task("figures, claims", total=1)
         with atomic_dir(Path(out)) as tmp:
             figs = write_figures(results, tmp)
-            claims = evaluate_claims(results, MODES, FIGURE_IDS)
-            write_json(tmp / "claims.json", {"quick": quick, "modes": list(MODES),
-                                             "claims": claims})
+            claims = evaluate_claims(claim_view(results), CLAIM_MODES, FIGURE_IDS)
+            write_json(tmp / "claims.json", {"quick": quick, "modes": list(CLAIM_MODES),
+                                             "mode_notes": MODE_NOTES, "claims": claims})
             (tmp / "claims.md").write_text(
                 "# The thesis's claims, measured\n\n" + ("(quick run: short horizons, most "
                                                          "claims not measurable)\n\n" if quick else "")
-                + claims_markdown(claims, MODES))
+                + "".join(f"- **{m}**: {MODE_NOTES[m]}\n" for m in CLAIM_MODES) + "\n"
+                + claims_markdown(claims, CLAIM_MODES))
             metrics_table(results).to_csv(tmp / "metrics.csv", index=False)
         progress.advance(task)
     return {"out": str(out), "figures": len(figs), "claims": claims,
