@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from helpers import quadsmc_script
 
 PACKAGED = (
     "thesis-openloop-throttle", "thesis-openloop-roll", "thesis-openloop-pitch",
@@ -37,16 +38,7 @@ CHANNELS = ("phi", "theta", "psi", "z", "x", "y")
 SHORT = ["--set", "duration=0.2"]
 
 
-def _script() -> str:
-    exe = Path(sys.executable).parent / "quadsmc"
-    if exe.is_file():
-        return str(exe)
-    found = shutil.which("quadsmc")
-    assert found, "the quadsmc console script is not installed"
-    return found
-
-
-QUADSMC = _script()
+QUADSMC = quadsmc_script()
 
 
 def quadsmc(cwd: Path, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:

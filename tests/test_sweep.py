@@ -23,18 +23,10 @@ import pytest
 
 from quadsmc.errors import QuadsmcError
 from quadsmc.sweep import parse_axis, parse_grid, plan_sweep
+from helpers import quadsmc_script
 
 
-def _script() -> str:
-    exe = Path(sys.executable).parent / "quadsmc"
-    if exe.is_file():
-        return str(exe)
-    found = shutil.which("quadsmc")
-    assert found, "the quadsmc console script is not installed"
-    return found
-
-
-QUADSMC = _script()
+QUADSMC = quadsmc_script()
 GRID = ["--grid", "mass=0.3:1.2:4", "--grid", "wind=-2,0,2"]
 PNG = b"\x89PNG\r\n\x1a\n"
 

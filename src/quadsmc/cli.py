@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -25,6 +26,19 @@ def _fail(msg: str) -> None:
     raise typer.Exit(2)
 
 
+@contextmanager
+def _user_errors(scenario: str):
+    """Input problems as one line and exit status 2, never a traceback."""
+    try:
+        yield
+    except QuadsmcError as err:
+        _fail(str(err))
+    except UnicodeDecodeError:
+        _fail(f"scenario file {scenario!r}: not a text (UTF-8) file")
+    except OSError as err:
+        _fail(f"scenario {scenario!r}: {err.strerror or err}")
+
+
 def _fmt(v) -> str:
     if v is None:
         return "-"
@@ -43,17 +57,15 @@ def run(
     mode: Annotated[Optional[str], typer.Option(help="ideal | physical")] = None,
     set_: Annotated[Optional[list[str]], typer.Option("--set", help="override, e.g. params.m=0.6")] = None,
     out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
+    gains: Annotated[Optional[Path], typer.Option(
+        "--gains", help="TOML file whose [controller] table (gains and options, e.g. "
+                        "quadsmc tune's best-gains.toml) overrides the scenario's; --set "
+                        "still wins")] = None,
 ) -> None:
     """Run a scenario: writes trajectory.csv and metrics.json (one folder per case)."""
     from .runs import run_scenario
-    try:
-        summary = run_scenario(scenario, sets=set_ or [], mode=mode, out=out)
-    except QuadsmcError as err:
-        _fail(str(err))
-    except UnicodeDecodeError:
-        _fail(f"scenario file {scenario!r}: not a text (UTF-8) file")
-    except OSError as err:
-        _fail(f"scenario {scenario!r}: {err.strerror or err}")
+    with _user_errors(scenario):
+        summary = run_scenario(scenario, sets=set_ or [], mode=mode, out=out, gains=gains)
     table = Table(title=escape(f"{summary['scenario']} ({summary['mode']} mode)"))
     for col in ("case", "status", "t_end", "z_ts[s]", "z_os[%]", "ex[m]", "ey[m]",
                 "epsi[rad]", "U1max[N]"):
@@ -142,20 +154,15 @@ def sweep(
     robustness-map.png; an interrupted sweep run again resumes."""
     from .sweep import RichProgress, plan_sweep, run_sweep
     try:
-        plan = plan_sweep(scenario, sets=set_ or [], mode=mode, grid=grid or [],
-                          monte_carlo=monte_carlo, seed=seed)
-        if plan.dropped_cases:
-            err_console.print(f"note: the scenario's {plan.dropped_cases} [[cases]] are not "
-                              f"swept; the grid defines the cases", markup=False,
-                              highlight=False, soft_wrap=True)
-        with RichProgress(err_console) as progress:
-            res = run_sweep(plan, out=out, chunk=chunk, metric=metric, progress=progress)
-    except QuadsmcError as err:
-        _fail(str(err))
-    except UnicodeDecodeError:
-        _fail(f"scenario file {scenario!r}: not a text (UTF-8) file")
-    except OSError as err:
-        _fail(f"scenario {scenario!r}: {err.strerror or err}")
+        with _user_errors(scenario):
+            plan = plan_sweep(scenario, sets=set_ or [], mode=mode, grid=grid or [],
+                              monte_carlo=monte_carlo, seed=seed)
+            if plan.dropped_cases:
+                err_console.print(f"note: the scenario's {plan.dropped_cases} [[cases]] are not "
+                                  f"swept; the grid defines the cases", markup=False,
+                                  highlight=False, soft_wrap=True)
+            with RichProgress(err_console) as progress:
+                res = run_sweep(plan, out=out, chunk=chunk, metric=metric, progress=progress)
     except KeyboardInterrupt:
         err_console.print("interrupted: finished chunks are kept; run the same command again "
                           "to resume", markup=False, highlight=False, soft_wrap=True)
@@ -189,6 +196,98 @@ def bench(
         out_console.print(item, soft_wrap=isinstance(item, str))
     out_console.print(f"bench.json written to {out}", markup=False, highlight=False,
                       soft_wrap=True)
+
+
+@app.command()
+def tune(
+    scenarios: Annotated[list[str], typer.Argument(
+        help="scenarios (packaged names or TOML files); NAME@CASE,CASE picks cases, "
+             "e.g. physical-mass@m0.1,m7")],
+    params: Annotated[list[str], typer.Option(
+        "--params", help="gains to tune, comma-separated: FIELD.CHANNEL (lam.z, kp.phi), "
+                         "FIELD.xy, FIELD.att (phi+theta), FIELD (all six)")],
+    bounds: Annotated[list[str], typer.Option(
+        "--bounds", help="LOW:HIGH per parameter, comma-separated (one pair: for all); "
+                         "0.3x:3x = multiples of the start value")],
+    controller: Annotated[Optional[str], typer.Option(
+        help="controller of every scenario (default: the scenarios' own)")] = None,
+    algorithm: Annotated[str, typer.Option(
+        help="ga: the weighted cost; nsga2: the tracking-versus-chattering (or effort) "
+             "Pareto front")] = "ga",
+    pop: Annotated[int, typer.Option(help="population size")] = 64,
+    gens: Annotated[int, typer.Option(help="generations")] = 50,
+    seed: Annotated[int, typer.Option(help="seed of the initial draws and the GA")] = 0,
+    scale: Annotated[str, typer.Option(help="log | linear: the search coordinates")] = "log",
+    w_chat: Annotated[float, typer.Option(help="cost weight of the chattering of U2..U4 "
+                                               "[per N m/s]")] = 1.0,
+    w_os: Annotated[float, typer.Option(help="cost weight of the z overshoot [per %]")] = 0.05,
+    fail_penalty: Annotated[float, typer.Option(
+        help="cost of a flight that diverged or left the envelope")] = 1e3,
+    fail_per_s: Annotated[float, typer.Option(
+        help="and per second of flight it did not fly")] = 100.0,
+    objective2: Annotated[str, typer.Option(
+        help="nsga2's second objective: chattering | effort")] = "chattering",
+    mode: Annotated[Optional[str], typer.Option(help="ideal | physical")] = None,
+    set_: Annotated[Optional[list[str]], typer.Option(
+        "--set", help="override for every scenario, e.g. duration=10")] = None,
+    out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
+) -> None:
+    """Tune controller gains with a genetic algorithm (pymoo), every candidate flown on
+    every scenario case by the batched kernel: writes best-gains.toml (for quadsmc run
+    --gains), history.csv, convergence.png (pareto.png with nsga2); checkpoints every
+    generation, and the same command run again resumes."""
+    import time
+    from .tune import Weights, plan_tune, run_tune
+    t0 = time.perf_counter()
+    label = scenarios[0] if scenarios else "-"
+    try:
+        with _user_errors(label):
+            plan = plan_tune(scenarios, params, bounds, controller=controller,
+                             algorithm=algorithm, pop=pop, gens=gens, seed=seed, scale=scale,
+                             weights=Weights(w_chat, w_os, fail_penalty, fail_per_s),
+                             objective2=objective2, sets=set_ or [], mode=mode)
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                       TimeElapsedColumn, TimeRemainingColumn)
+            with Progress(TextColumn("[bold]tune[/]"), BarColumn(), MofNCompleteColumn(),
+                          TextColumn("generations  best {task.fields[best]}"),
+                          TimeElapsedColumn(), TimeRemainingColumn(), console=err_console
+                          ) as bar:
+                task = None
+
+                def progress(gen, total, best):
+                    nonlocal task
+                    b = "-" if best is None else f"{best:.5g}"
+                    if task is None:
+                        task = bar.add_task("tune", total=total, completed=gen, best=b)
+                    else:
+                        bar.update(task, completed=gen, best=b)
+                res = run_tune(plan, out=out, progress=progress)
+    except KeyboardInterrupt:
+        err_console.print("interrupted: the last generation's checkpoint is kept; run the same "
+                          "command again to resume", markup=False, highlight=False,
+                          soft_wrap=True)
+        raise typer.Exit(130)
+    if res["note"]:
+        err_console.print(f"note: {res['note']}", markup=False, highlight=False, soft_wrap=True)
+    table = Table(title=escape(f"tuned {plan.algorithm}: {', '.join(plan.specs)}"))
+    for col in ("param", "start", "low", "high", "best"):
+        table.add_column(col)
+    for p in res["params"]:
+        table.add_row(escape(p["name"]), *(_fmt(float(p[k])) for k in ("start", "low", "high",
+                                                                          "best")))
+    out_console.print(table)
+    red = res["reduction"]
+    files = "best-gains.toml, history.csv, convergence.png" + (
+        ", pareto.png" if plan.algorithm == "nsga2" else "")
+    less = f" ({100 * red:.1f} % less)" if red is not None else ""
+    resumed = ("" if not res["resumed_at_gen"] else
+               " (all from the checkpoint)" if res["resumed_at_gen"] == plan.gens else
+               f" (resumed after generation {res['resumed_at_gen']})")
+    out_console.print(
+        f"cost {res['start_cost']:.6g} (start gains) -> {res['best_cost']:.6g}{less} over "
+        f"{len(plan.flights)} flights; {res['evals']} candidates{resumed}; "
+        f"{files} in {res['out']} ({time.perf_counter() - t0:.1f} s)",
+        markup=False, highlight=False, soft_wrap=True)
 
 
 def main() -> None:
