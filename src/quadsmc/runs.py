@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+import math
+import tomllib
 from pathlib import Path
 
 from .errors import QuadsmcError
@@ -85,8 +88,57 @@ def _on_out(fn, *args):
                            f"{' (' + str(err.filename) + ')' if err.filename else ''}") from None
 
 
+def toml_value(v) -> str:
+    """A TOML value (inline tables and arrays included) of v, floats exactly."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("nan" if v != v else
+                                                   "inf" if v > 0 else "-inf")
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
+    raise QuadsmcError(f"{v!r}: not a TOML value")
+
+
+def gains_sets(path: Path) -> list[str]:
+    """A gains file's [controller] table (gains and options, e.g. the
+    best-gains.toml of ``quadsmc tune``) as ``--set controller.*`` overrides."""
+    label = f"gains file '{path}'"
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise QuadsmcError(f"{label}: no such file") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise QuadsmcError(f"{label}: {getattr(err, 'strerror', None) or err}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise QuadsmcError(f"{label}: not valid TOML ({err})") from None
+    ctrl = data.get("controller")
+    if not isinstance(ctrl, dict) or set(data) != {"controller"}:
+        raise QuadsmcError(f"{label}: needs a [controller] table and nothing else")
+    sets: list[str] = []
+
+    def flat(prefix: str, table: dict) -> None:
+        for k, v in table.items():
+            if not k or any(c in k for c in ".= "):
+                raise QuadsmcError(f"{label}: key {prefix}.{k!r}: not a plain name")
+            if isinstance(v, dict):
+                flat(f"{prefix}.{k}", v)
+            else:
+                sets.append(f"{prefix}.{k}={toml_value(v)}")
+    flat("controller", ctrl)
+    return sets
+
+
 def run_scenario(name_or_path: str, sets: list[str] | None = None, mode: str | None = None,
-                 out: Path | None = None) -> dict:
+                 out: Path | None = None, gains: Path | None = None) -> dict:
+    # a gains file first: --set overrides it
+    sets = (gains_sets(gains) if gains is not None else []) + list(sets or [])
     sc = load(name_or_path, sets=sets, mode=mode)
     check_cases(sc)
     out = Path(out) if out is not None else default_out(sc)

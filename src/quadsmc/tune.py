@@ -1,0 +1,834 @@
+"""``quadsmc tune``: gain tuning with a genetic algorithm (pymoo) on the
+compiled batched kernel.
+
+Every candidate gain set flies every *flight* of the tune: the cases of the
+scenarios named (``NAME@CASE,CASE`` picks cases of a scenario, e.g.
+``physical-mass@m0.1,m7``).  A generation's candidates and flights are one
+kernel batch per timing group (scenarios of one time step, duration, control
+and log rate and envelope): the scenarios' batches joined, repeated once per
+candidate, each candidate's gains written into its rows of ``C``.
+
+Parameters (``--params``) are gain entries ``FIELD.CHANNEL`` (``lam.z``,
+``kp.phi``, ``ki.x``), a group ``FIELD.xy`` (x and y), ``FIELD.att`` (phi and
+theta), or ``FIELD`` / ``FIELD.all`` (all six channels), FIELD one of
+:data:`quadsmc.params.GAIN_FIELDS`; the channels of a group share one value.
+Bounds (``--bounds``) are ``LOW:HIGH`` per parameter (one pair for all), a
+number or a multiple of the start value (``0.3x:3x``).  The search runs on the
+logarithm of the gains (``--scale log``, the default) or on the gains.
+
+Cost of one flight (metrics from a 100 Hz log, windows from the scenario's
+``metrics.t_from``, the formulas of :mod:`quadsmc.metrics`)::
+
+    tracking = ITAE(x) + ITAE(y) + ITAE(z) + w_os * overshoot(z) [%]
+    cost     = tracking + w_chat * (chattering(U2) + chattering(U3) + chattering(U4))
+               + (failed: fail_penalty + fail_per_s * (duration - t_end))
+
+and of a candidate the sum over its flights.  ``--algorithm ga`` minimises
+that cost; ``nsga2`` finds the front of (tracking, chattering) (or of
+(tracking, effort), effort = integral of U2^2 + U3^2 + U4^2 dt), each with the
+failure penalty.  Either way the best gains are those of the least cost
+(the weighted sum above) among all candidates flown.  The initial population is the start gains (the scenarios' own,
+clipped into the bounds) and ``pop - 1`` uniform draws from
+``numpy.random.default_rng(seed)``; the algorithm is seeded with the same
+seed, so the same command gives the same gains, bit for bit.
+
+Checkpoint: after every generation the algorithm (with its random state),
+the history and the best so far are pickled to ``DIR/checkpoint.pkl``
+(atomically: a temporary file, then ``os.replace``), keyed by a hash of the
+tune's definition (resolved scenarios, parameters, bounds, algorithm,
+settings, the package's source).  A tune started again with the same command
+resumes from it; an interrupted and resumed tune equals an uninterrupted one.
+
+Outputs in DIR: ``best-gains.toml`` (a ``[controller]`` table that
+``quadsmc run --gains FILE`` takes), ``history.csv`` (best and mean cost per
+generation), ``convergence.png``, ``pareto.png`` and ``pareto.csv`` (NSGA-II),
+``tune.json`` (settings, start and best cost per flight, timings),
+``checkpoint.pkl``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import io
+import json
+import math
+import os
+import pickle
+import time
+import types
+import uuid
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+from pymoo.core.problem import Problem
+
+from .errors import QuadsmcError
+
+FORMAT = 1                       # bump when the meaning of a checkpoint changes
+CHECKPOINT = "checkpoint.pkl"
+GAINS_NAME = "best-gains.toml"
+HISTORY_NAME = "history.csv"
+SUMMARY_NAME = "tune.json"
+CONVERGENCE_NAME = "convergence.png"
+PARETO_NAME = "pareto.png"
+PARETO_CSV = "pareto.csv"
+TUNE_FILES = {CHECKPOINT, GAINS_NAME, HISTORY_NAME, SUMMARY_NAME, CONVERGENCE_NAME,
+              PARETO_NAME, PARETO_CSV}
+ALGORITHMS = ("ga", "nsga2")
+SCALES = ("log", "linear")
+OBJECTIVE2 = ("chattering", "effort")
+GROUPS = {"xy": ("x", "y"), "att": ("phi", "theta")}
+#: gain fields that must stay > 0 (the rest >= 0)
+POSITIVE = ("lam", "beta", "eps", "gamma_max")
+HISTORY_COLUMNS = ("gen", "evals", "best", "gen_best", "gen_mean", "pop_mean",
+                   "gen_failed_flights")
+#: environment hook for tests: SIGKILL the process after this generation's checkpoint
+KILL_AFTER_ENV = "QUADSMC_TUNE_KILL_AFTER"
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Weights of the cost terms."""
+
+    w_chat: float = 1.0           # per N m/s of chattering (U2..U4 summed)
+    w_os: float = 0.05            # per % of z overshoot
+    fail_penalty: float = 1e3     # a flight that diverged or left the envelope
+    fail_per_s: float = 100.0     # and per second of flight it did not fly
+
+    def check(self) -> None:
+        for k, v in vars(self).items():
+            if not (math.isfinite(v) and v >= 0):
+                raise QuadsmcError(f"--{k.replace('_', '-')} {v}: must be a finite number >= 0")
+
+
+@dataclass(frozen=True)
+class Param:
+    """One tuned parameter: a gain field on one or several channels."""
+
+    name: str
+    field: str
+    channels: tuple[str, ...]
+    slots: tuple[int, ...]          # columns of the controller vector C
+    start: float = math.nan
+    low: float = math.nan
+    high: float = math.nan
+
+
+@dataclass
+class Group:
+    """Flights that share a timing: one kernel batch per generation."""
+
+    batch: object                   # sim.runner.Batch, one vehicle per flight
+    flights: list[int]              # their indices in the tune's flight list
+
+
+@dataclass
+class TunePlan:
+    specs: list[str]
+    scenarios: list                 # resolved Scenario per spec (its cases selected)
+    flights: list[dict]             # scenario, case, duration per flight
+    groups: list[Group]
+    params: list[Param]
+    algorithm: str
+    pop: int
+    gens: int
+    seed: int
+    scale: str
+    weights: Weights
+    objective2: str
+    controller: dict                # the [controller] table of the gains file, less the tuned
+    key: str = ""
+    start_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def n_obj(self) -> int:
+        return 1 if self.algorithm == "ga" else 2
+
+
+# --------------------------------------------------------------------------- #
+# parsing
+# --------------------------------------------------------------------------- #
+def _split(items: list[str] | str | None) -> list[str]:
+    if items is None:
+        return []
+    if isinstance(items, str):
+        items = [items]
+    return [p.strip() for it in items for p in it.split(",") if p.strip()]
+
+
+def parse_params(items: list[str] | str) -> list[Param]:
+    """``lam.z,kp.att,beta`` as parameters (their slots of C)."""
+    from .control.layout import (C_BETA, C_DEAD, C_EPS, C_GAMMA0, C_GMAX, C_K, C_KI,
+                                 C_KP, C_LAM, C_SIGMA)
+    from .params import GAIN_FIELDS
+    from .state import CHANNELS
+    offsets = {"lam": C_LAM, "beta": C_BETA, "K": C_K, "eps": C_EPS, "gamma0": C_GAMMA0,
+               "gamma_max": C_GMAX, "kp": C_KP, "ki": C_KI, "sigma": C_SIGMA, "dead": C_DEAD}
+    assert set(offsets) == set(GAIN_FIELDS)
+    names = _split(items)
+    if not names:
+        raise QuadsmcError("--params: name at least one gain, e.g. lam.z,kp.att,ki.xy")
+    out, used = [], {}
+    for name in names:
+        fld, _, ch = name.partition(".")
+        if fld not in offsets:
+            raise QuadsmcError(f"--params {name}: unknown gain {fld!r}; allowed: "
+                               f"{', '.join(GAIN_FIELDS)}")
+        if ch in ("", "all"):
+            chans = tuple(CHANNELS)
+        elif ch in GROUPS:
+            chans = GROUPS[ch]
+        elif ch in CHANNELS:
+            chans = (ch,)
+        else:
+            raise QuadsmcError(f"--params {name}: unknown channel {ch!r}; allowed: "
+                               f"{', '.join(CHANNELS)}, xy, att, all")
+        slots = tuple(offsets[fld] + CHANNELS.index(c) for c in chans)
+        for s, c in zip(slots, chans):
+            if s in used and used[s] == name:
+                raise QuadsmcError(f"--params {name}: named twice")
+            if s in used:
+                raise QuadsmcError(f"--params {name}: {fld}.{c} is already tuned by "
+                                   f"{used[s]}")
+            used[s] = name
+        out.append(Param(name, fld, chans, slots))
+    return out
+
+
+def _bound(text: str, start: float, spec: str) -> float:
+    t = text.strip()
+    try:
+        v = float(t[:-1]) * start if t.endswith("x") else float(t)
+    except ValueError:
+        raise QuadsmcError(f"--bounds {spec!r}: {t!r} is not a number (or a multiple of the "
+                           f"start value such as 0.3x)") from None
+    if not math.isfinite(v):
+        raise QuadsmcError(f"--bounds {spec!r}: {t!r} is not finite")
+    return v
+
+
+def parse_bounds(items: list[str] | str, params: list[Param], scale: str) -> list[Param]:
+    """The params with their bounds: ``LOW:HIGH`` each (or one pair for all)."""
+    specs = _split(items)
+    if not specs:
+        raise QuadsmcError("--bounds: give LOW:HIGH per parameter (or one for all), "
+                           "e.g. 0.3x:3x")
+    if len(specs) == 1:
+        specs = specs * len(params)
+    if len(specs) != len(params):
+        raise QuadsmcError(f"--bounds: {len(specs)} bounds for {len(params)} parameters "
+                           f"({', '.join(p.name for p in params)}); give one per parameter "
+                           f"or one for all")
+    out = []
+    for p, spec in zip(params, specs):
+        parts = spec.split(":")
+        if len(parts) != 2:
+            raise QuadsmcError(f"--bounds {spec!r}: expected LOW:HIGH, e.g. 0.5:40 or 0.3x:3x")
+        lo, hi = (_bound(x, p.start, spec) for x in parts)
+        if not lo < hi:
+            raise QuadsmcError(f"--bounds {spec} ({p.name}): LOW = {lo:g} must be below "
+                               f"HIGH = {hi:g}")
+        if p.field in POSITIVE and lo <= 0:
+            raise QuadsmcError(f"--bounds {spec} ({p.name}): {p.field} must be > 0")
+        if lo < 0:
+            raise QuadsmcError(f"--bounds {spec} ({p.name}): {p.field} must be >= 0")
+        if scale == "log" and lo <= 0:
+            raise QuadsmcError(f"--bounds {spec} ({p.name}): the log scale needs LOW > 0 "
+                               f"(or --scale linear)")
+        out.append(replace(p, low=lo, high=hi))
+    return out
+
+
+def _split_spec(spec: str) -> tuple[str, list[str] | None]:
+    """``NAME@CASE,CASE`` (a file that exists is taken whole)."""
+    if "@" in spec and not Path(spec).exists():
+        name, _, cases = spec.rpartition("@")
+        picked = [c.strip() for c in cases.split(",") if c.strip()]
+        if not name or not picked:
+            raise QuadsmcError(f"scenario {spec!r}: expected NAME or NAME@CASE,CASE")
+        return name, picked
+    return spec, None
+
+
+# --------------------------------------------------------------------------- #
+# the plan
+# --------------------------------------------------------------------------- #
+def plan_tune(scenarios: list[str], params: list[str] | str, bounds: list[str] | str,
+              controller: str | None = None, algorithm: str = "ga", pop: int = 64,
+              gens: int = 50, seed: int = 0, scale: str = "log",
+              weights: Weights = Weights(), objective2: str = "chattering",
+              sets: list[str] | None = None, mode: str | None = None) -> TunePlan:
+    """Parse and check everything; resolve every flight's kernel inputs."""
+    from .scenarios.schema import load, validate
+    from .sim.runner import Batch, build_batch
+    from .sweep import SWEEP_LOG_DT, _source_hash, _timing
+
+    if algorithm not in ALGORITHMS:
+        raise QuadsmcError(f"--algorithm {algorithm!r}: allowed: {', '.join(ALGORITHMS)}")
+    if scale not in SCALES:
+        raise QuadsmcError(f"--scale {scale!r}: allowed: {', '.join(SCALES)}")
+    if objective2 not in OBJECTIVE2:
+        raise QuadsmcError(f"--objective2 {objective2!r}: allowed: {', '.join(OBJECTIVE2)}")
+    if pop < 2:
+        raise QuadsmcError(f"--pop {pop}: needs at least 2")
+    if gens < 1:
+        raise QuadsmcError(f"--gens {gens}: needs at least 1")
+    if seed < 0:
+        raise QuadsmcError(f"--seed {seed}: must be >= 0")
+    weights.check()
+    if not scenarios:
+        raise QuadsmcError("name at least one scenario")
+    plist = parse_params(params)
+    sets = list(sets or [])
+    if controller is not None:
+        sets = sets + [f"controller.name={json.dumps(controller)}"]
+
+    resolved, flights, batches = [], [], []
+    for spec in scenarios:
+        name, picked = _split_spec(spec)
+        sc = load(name, sets=sets, mode=mode)
+        cases = sc.case_list()
+        if picked is not None:
+            by_name = {c.name: c for c in cases}
+            for c in picked:
+                if c not in by_name:
+                    raise QuadsmcError(f"scenario {spec!r}: no case {c!r}; its cases: "
+                                       f"{', '.join(by_name)}")
+            if len(set(picked)) != len(picked):
+                raise QuadsmcError(f"scenario {spec!r}: a case named twice")
+            cases = [by_name[c] for c in picked]
+        data = sc.model_dump()
+        data["cases"] = [c.model_dump() for c in cases] if sc.cases else []
+        data["log_dt"] = SWEEP_LOG_DT if sc.dt < SWEEP_LOG_DT else None
+        sc = validate(data, spec)
+        resolved.append(sc)
+        b = build_batch(sc)
+        batches.append(b)
+        for case in b.names:
+            flights.append({"scenario": spec, "case": case, "duration": sc.duration})
+
+    first = resolved[0].controller
+    for spec, sc in zip(scenarios, resolved):
+        c = sc.controller
+        if (c.name, c.gains) != (first.name, first.gains):
+            raise QuadsmcError(f"scenario {spec!r}: controller {c.name} with gains {c.gains}, "
+                               f"the first {first.name} with gains {first.gains}; one tune "
+                               f"tunes one controller (--controller NAME picks it)")
+    if first.name == "openloop":
+        raise QuadsmcError("controller openloop: has no gains to tune")
+
+    # start values: the first flight's; clip them into the bounds for the search
+    C0 = batches[0].C[0]
+    plist = [replace(p, start=float(C0[p.slots[0]])) for p in plist]
+    plist = parse_bounds(bounds, plist, scale)
+
+    groups: list[Group] = []
+    keys: list[tuple] = []
+    k0 = 0
+    for b in batches:
+        idx = list(range(k0, k0 + len(b)))
+        k0 += len(b)
+        t = _timing(b)
+        if t in keys:
+            g = groups[keys.index(t)]
+            g.batch, g.flights = Batch.concat([g.batch, b]), g.flights + idx
+        else:
+            keys.append(t)
+            groups.append(Group(b, idx))
+
+    plan = TunePlan(list(scenarios), resolved, flights, groups, plist, algorithm, pop, gens,
+                    seed, scale, weights, objective2,
+                    _controller_table(first, sets, plist))
+    plan.start_x = np.clip(encode(plan, np.array([p.start for p in plist])),
+                           *search_bounds(plan))
+    spec = {"format": FORMAT, "scenarios": [sc.model_dump(mode="json") for sc in resolved],
+            "specs": list(scenarios),
+            "params": [[p.name, list(p.slots), p.low, p.high] for p in plist],
+            "algorithm": algorithm, "pop": pop, "gens": gens, "seed": seed, "scale": scale,
+            "weights": vars(weights), "objective2": objective2, "source": _source_hash()}
+    plan.key = hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()
+                              ).hexdigest()
+    return plan
+
+
+def _controller_table(ctrl, sets: list[str], params: list[Param]) -> dict:
+    """The gains file's [controller] table before the tuned entries: the
+    controller's name and preset, and the ``controller.*`` overrides given."""
+    from .scenarios.schema import apply_overrides
+    table = {"name": ctrl.name, "gains": ctrl.gains}
+    given = apply_overrides({}, [s for s in sets if s.split("=", 1)[0].strip()
+                                 .startswith("controller.")]).get("controller", {})
+    table.update({k: v for k, v in given.items() if k not in ("name", "gains")})
+    return table
+
+
+def search_bounds(plan: TunePlan) -> tuple[np.ndarray, np.ndarray]:
+    lo = np.array([p.low for p in plan.params])
+    hi = np.array([p.high for p in plan.params])
+    return encode(plan, lo), encode(plan, hi)
+
+
+def encode(plan: TunePlan, values: np.ndarray) -> np.ndarray:
+    v = np.asarray(values, dtype=float)
+    if plan.scale == "log":
+        with np.errstate(divide="ignore"):
+            return np.log(v)
+    return v.copy()
+
+
+def decode(plan: TunePlan, X: np.ndarray) -> np.ndarray:
+    """Search coordinates to gains (clipped to the bounds)."""
+    X = np.asarray(X, dtype=float)
+    v = np.exp(X) if plan.scale == "log" else X.copy()
+    lo = np.array([p.low for p in plan.params])
+    hi = np.array([p.high for p in plan.params])
+    return np.clip(v, lo, hi)
+
+
+# --------------------------------------------------------------------------- #
+# evaluation
+# --------------------------------------------------------------------------- #
+def flight_terms(rows: np.ndarray, n_valid: np.ndarray, t_from: np.ndarray) -> dict:
+    """The cost terms of each flight of a kernel log (vectorised
+    :mod:`quadsmc.metrics`): ITAE of x, y, z; chattering and effort of U2..U4
+    from ``t_from``; z overshoot; t_end.  ``nan`` where a window is empty."""
+    from .sim.layout import COL
+    n, L, _ = rows.shape
+    k = np.arange(L)[None, :]
+    t = rows[:, :, COL["t"]]
+    valid = k < n_valid[:, None]
+    win = valid & (t >= t_from[:, None])
+    pair = win[:, 1:] & win[:, :-1]
+    n_win = win.sum(axis=1)
+    t0 = t[:, :1]
+    dt = np.where(pair, t[:, 1:] - t[:, :-1], 0.0)
+    out = {}
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for c in ("x", "y", "z"):
+            f = np.where(win, (t - t0) * np.abs(rows[:, :, COL[f"{c}_ref"]] - rows[:, :, COL[c]]),
+                         0.0)
+            out[f"itae_{c}"] = np.where(n_win > 0, np.sum(
+                np.where(pair, dt * (f[:, 1:] + f[:, :-1]) / 2.0, 0.0), axis=1), np.nan)
+        first = np.argmax(win, axis=1)
+        last = np.maximum(n_valid - 1, 0)
+        rix = np.arange(n)
+        span = t[rix, last] - t[rix, first]
+        for u in ("U2", "U3", "U4"):
+            x = np.where(win, rows[:, :, COL[u]], 0.0)
+            tv = np.sum(np.where(pair, np.abs(x[:, 1:] - x[:, :-1]), 0.0), axis=1)
+            out[f"chat_{u}"] = np.where(n_win >= 2, tv / span, np.nan)
+            x2 = x * x
+            out[f"effort_{u}"] = np.where(n_win > 0, np.sum(
+                np.where(pair, dt * (x2[:, 1:] + x2[:, :-1]) / 2.0, 0.0), axis=1), np.nan)
+        z = rows[:, :, COL["z"]]
+        r = rows[rix, last, COL["z_ref"]]
+        d = r - z[:, 0]
+        peak = np.max(np.where(valid, (z - r[:, None]) * np.sign(d)[:, None], -np.inf), axis=1)
+        out["os_z"] = np.where(d != 0, 100.0 * np.maximum(peak, 0.0) / np.abs(d), 0.0)
+        out["os_z"] = np.where(n_valid >= 2, out["os_z"], np.nan)
+    out["t_end"] = np.where(n_valid > 0, t[rix, last], 0.0)
+    return out
+
+
+def combine(terms: dict, failed: np.ndarray, duration: np.ndarray, weights: Weights,
+            objective2: str = "chattering") -> dict:
+    """Per flight: tracking, chattering, effort, penalty and cost."""
+    def z(a):
+        return np.where(np.isfinite(a), a, 0.0)
+    tracking = (z(terms["itae_x"]) + z(terms["itae_y"]) + z(terms["itae_z"])
+                + weights.w_os * z(terms["os_z"]))
+    chat = z(terms["chat_U2"]) + z(terms["chat_U3"]) + z(terms["chat_U4"])
+    effort = z(terms["effort_U2"]) + z(terms["effort_U3"]) + z(terms["effort_U4"])
+    penalty = np.where(failed, weights.fail_penalty
+                       + weights.fail_per_s * np.maximum(duration - terms["t_end"], 0.0), 0.0)
+    return {"tracking": tracking, "chattering": chat, "effort": effort, "penalty": penalty,
+            "cost": tracking + weights.w_chat * chat + penalty,
+            "second": (chat if objective2 == "chattering" else effort) + penalty}
+
+
+def evaluate(plan: TunePlan, gains: np.ndarray | None) -> dict:
+    """Fly every candidate (rows of ``gains``; None: the scenarios' own gains
+    once) on every flight.  Returns per-flight arrays of shape
+    (candidates, flights): the terms of :func:`combine`, ``status``, ``t_end``."""
+    from .sim.layout import COLUMNS
+    from .sim.runner import run_batch
+    from .sweep import LOG_BUDGET
+
+    n_cand = 1 if gains is None else gains.shape[0]
+    n_fl = len(plan.flights)
+    res = {k: np.zeros((n_cand, n_fl)) for k in ("tracking", "chattering", "effort",
+                                                "penalty", "cost", "second", "t_end")}
+    res["status"] = np.zeros((n_cand, n_fl), dtype=np.int64)
+    t_from_fl = np.array([sc.metrics.t_from for sc in plan.scenarios
+                          for _ in range(len(sc.case_list()))])
+    dur_fl = np.array([f["duration"] for f in plan.flights])
+    for g in plan.groups:
+        S = len(g.batch)
+        n_log = g.batch.n_steps // g.batch.log_every + 1
+        per_cand = S * n_log * len(COLUMNS) * 8
+        cap = max(1, min(n_cand, LOG_BUDGET // max(per_cand, 1)))
+        fl = np.asarray(g.flights)
+        for c0 in range(0, n_cand, cap):
+            c1 = min(n_cand, c0 + cap)
+            m = c1 - c0
+            b = g.batch.take(np.tile(np.arange(S), m))
+            if gains is not None:
+                cand = np.repeat(np.arange(c0, c1), S)
+                for j, p in enumerate(plan.params):
+                    for s in p.slots:
+                        b.C[:, s] = gains[cand, j]
+            rows, status, n_valid = run_batch(b, log=True)
+            terms = flight_terms(rows, n_valid, np.tile(t_from_fl[fl], m))
+            del rows
+            failed = status != 0
+            parts = combine(terms, failed, np.tile(dur_fl[fl], m), plan.weights,
+                            plan.objective2)
+            for k in ("tracking", "chattering", "effort", "penalty", "cost", "second"):
+                res[k][c0:c1, fl] = parts[k].reshape(m, S)
+            res["t_end"][c0:c1, fl] = terms["t_end"].reshape(m, S)
+            res["status"][c0:c1, fl] = status.reshape(m, S)
+    return res
+
+
+def objectives(plan: TunePlan, res: dict) -> np.ndarray:
+    if plan.n_obj == 1:
+        return res["cost"].sum(axis=1)[:, None]
+    return np.stack([(res["tracking"] + res["penalty"]).sum(axis=1),
+                     res["second"].sum(axis=1)], axis=1)
+
+
+def flight_cost_from_metrics(summary: dict, weights: Weights = Weights()) -> dict:
+    """A flight's cost terms from ``quadsmc run``'s metrics.json (the same
+    formulas, from that run's log)."""
+    ch = summary["channels"]
+
+    def g(c, m):
+        v = ch.get(c, {}).get(m)
+        return v if v is not None and math.isfinite(v) else 0.0
+    tracking = g("x", "itae") + g("y", "itae") + g("z", "itae") + weights.w_os * g("z", "overshoot")
+    chat = g("phi", "chattering") + g("theta", "chattering") + g("psi", "chattering")
+    failed = summary["status"] != "finished"
+    penalty = (weights.fail_penalty + weights.fail_per_s
+               * max(summary["duration"] - summary["t_end"], 0.0)) if failed else 0.0
+    return {"tracking": tracking, "chattering": chat, "penalty": penalty,
+            "cost": tracking + weights.w_chat * chat + penalty, "status": summary["status"]}
+
+
+# --------------------------------------------------------------------------- #
+# the optimiser
+# --------------------------------------------------------------------------- #
+class TuneProblem(Problem):
+    """Bounds and sizes only: the tune evaluates its candidates (ask and tell)."""
+
+    def _evaluate(self, x, out, *args, **kwargs):  # pragma: no cover - never called
+        raise RuntimeError("the tune evaluates its candidates itself")
+
+
+def make_algorithm(plan: TunePlan):
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.algorithms.soo.nonconvex.ga import GA
+
+    xl, xu = search_bounds(plan)
+    rng = np.random.default_rng(plan.seed)
+    X0 = xl + (xu - xl) * rng.uniform(size=(plan.pop, len(plan.params)))
+    X0[0] = plan.start_x
+    cls = GA if plan.algorithm == "ga" else NSGA2
+    alg = cls(pop_size=plan.pop, sampling=X0, eliminate_duplicates=True)
+    problem = TuneProblem(n_var=len(plan.params), n_obj=plan.n_obj, xl=xl, xu=xu)
+    alg.setup(problem, termination=("n_gen", plan.gens), seed=plan.seed, verbose=False)
+    return alg
+
+
+# --------------------------------------------------------------------------- #
+# files
+# --------------------------------------------------------------------------- #
+def _atomic_write(path: Path, data: bytes) -> None:
+    tmp = path.parent / f".tmp-{uuid.uuid4().hex[:8]}-{path.name}"
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def check_out(out: Path) -> None:
+    """An output folder: new, or one that holds a tune (its files are replaced)."""
+    from .io import refuse_cwd
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise QuadsmcError(f"output folder '{out}': exists and is not a folder")
+    if out.is_dir():
+        refuse_cwd(out)
+        names = {e.name for e in out.iterdir() if not e.name.startswith(".tmp-")}
+        if names and not names & TUNE_FILES:
+            raise QuadsmcError(f"output folder '{out}': not empty and holds no earlier tune; "
+                               f"name another")
+
+
+def default_out(plan: TunePlan) -> Path:
+    sc = plan.scenarios[0]
+    return Path("quadsmc-out") / "tunes" / f"{sc.name}-{sc.mode}"
+
+
+def gains_table(plan: TunePlan, values: np.ndarray) -> dict:
+    """The [controller] table of the gains file for these parameter values."""
+    table = json.loads(json.dumps(plan.controller))   # a deep copy
+    for p, v in zip(plan.params, values):
+        entry = table.get(p.field)
+        if not isinstance(entry, dict):
+            # one number for every channel (or none): as a table of all six
+            from .state import CHANNELS
+            entry = {} if entry is None else dict.fromkeys(CHANNELS, entry)
+        for c in p.channels:
+            entry[c] = float(v)
+        table[p.field] = entry
+    return table
+
+
+def gains_toml(plan: TunePlan, values: np.ndarray, cost: float, start_cost: float) -> str:
+    from .runs import toml_value
+    lines = [f"# quadsmc tune: {plan.algorithm} best gains over {', '.join(plan.specs)}",
+             f"# {len(plan.flights)} flights, pop {plan.pop}, {plan.gens} generations, "
+             f"seed {plan.seed}; cost {cost:.6g} (start gains {start_cost:.6g})",
+             "# run: quadsmc run SCENARIO --gains best-gains.toml", "", "[controller]"]
+    for k, v in gains_table(plan, values).items():
+        lines.append(f"{k} = {toml_value(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def _history_csv(history: list[dict]) -> str:
+    lines = [",".join(HISTORY_COLUMNS)]
+    for h in history:
+        lines.append(",".join(repr(h[c]) if isinstance(h[c], float) else str(h[c])
+                              for c in HISTORY_COLUMNS))
+    return "\n".join(lines) + "\n"
+
+
+def _png(path: Path, fig) -> None:
+    import matplotlib.pyplot as plt
+    tmp = path.parent / f".tmp-{uuid.uuid4().hex[:8]}-{path.name}"
+    try:
+        fig.savefig(tmp, format="png")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
+
+
+def draw_convergence(plan: TunePlan, history: list[dict], start_cost: float, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    g = [h["gen"] for h in history]
+    fig, ax = plt.subplots(figsize=(7.5, 4.8), dpi=120, layout="constrained")
+    ax.plot(g, [h["best"] for h in history], "o-", ms=3, label="best so far")
+    ax.plot(g, [h["gen_mean"] for h in history], "-", alpha=0.7,
+            label="mean of the generation's candidates")
+    ax.axhline(start_cost, color="grey", ls="--", label=f"start gains ({start_cost:.4g})")
+    ax.set_yscale("log")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("cost (sum over the flights)")
+    what = "weighted cost" if plan.algorithm == "ga" else "weighted cost of the NSGA-II candidates"
+    ax.set_title(f"quadsmc tune ({plan.algorithm}, pop {plan.pop}, seed {plan.seed}): {what}\n"
+                 f"{', '.join(plan.specs)}", fontsize="medium")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize="small")
+    _png(path, fig)
+
+
+def draw_pareto(plan: TunePlan, F_pop: np.ndarray, F_front: np.ndarray, best: np.ndarray,
+                path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7.5, 5.2), dpi=120, layout="constrained")
+    ax.scatter(F_pop[:, 0], F_pop[:, 1], s=12, c="#bbbbbb", label="final population")
+    order = np.argsort(F_front[:, 0])
+    ax.plot(F_front[order, 0], F_front[order, 1], "o-", ms=4, color="#1f77b4",
+            label="Pareto front")
+    ax.scatter([best[0]], [best[1]], marker="*", s=160, c="#e41a1c", zorder=3,
+               label="best-gains.toml (least weighted cost)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("tracking: ITAE x + y + z + w_os overshoot (+ failure penalty)")
+    ax.set_ylabel(f"{plan.objective2} U2..U4 (+ failure penalty)")
+    ax.set_title(f"quadsmc tune (NSGA-II, pop {plan.pop}, {plan.gens} generations, seed "
+                 f"{plan.seed})\n{', '.join(plan.specs)}", fontsize="medium")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize="small")
+    _png(path, fig)
+
+
+# --------------------------------------------------------------------------- #
+# running
+# --------------------------------------------------------------------------- #
+def _module_attr(module: str, qualname: str):
+    obj = importlib.import_module(module)
+    for part in qualname.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+class _Pickler(pickle.Pickler):
+    """pymoo's decorated functions (a module attribute that is a closure
+    around the plain function, e.g. GA's ``comp_by_cv_and_fitness``) by name."""
+
+    def reducer_override(self, obj):
+        if isinstance(obj, types.FunctionType) and "<locals>" in obj.__qualname__:
+            for cell in obj.__closure__ or ():
+                try:
+                    f = cell.cell_contents
+                except ValueError:
+                    continue
+                if isinstance(f, types.FunctionType) and "<locals>" not in f.__qualname__:
+                    try:
+                        same = _module_attr(f.__module__, f.__qualname__) is obj
+                    except (ImportError, AttributeError):
+                        same = False
+                    if same:
+                        return _module_attr, (f.__module__, f.__qualname__)
+        return NotImplemented
+
+
+def _dumps(state: dict) -> bytes:
+    buf = io.BytesIO()
+    _Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL).dump(state)
+    return buf.getvalue()
+
+
+def _load_checkpoint(path: Path, key: str):
+    """The checkpoint's state, or None (absent, unreadable or another tune's)."""
+    if not path.is_file():
+        return None, None
+    try:
+        with open(path, "rb") as f:
+            state = pickle.load(f)
+        if not isinstance(state, dict) or state.get("format") != FORMAT:
+            return None, "unreadable"
+    except Exception:  # noqa: BLE001 - torn or foreign: start afresh
+        return None, "unreadable"
+    if state.get("key") != key:
+        return None, "another tune's"
+    return state, None
+
+
+def run_tune(plan: TunePlan, out: Path | None = None, progress=None) -> dict:
+    """Run (or resume) the tune; write the outputs.
+
+    ``progress(gen, gens, best)`` is called once at the start (the
+    generations done before) and after every generation."""
+    from .sweep import _on_out
+
+    t_start = time.perf_counter()
+    out = Path(out) if out is not None else default_out(plan)
+    _on_out(out, check_out, out)
+    _on_out(out, lambda: out.mkdir(parents=True, exist_ok=True))
+    ck = out / CHECKPOINT
+    state, why = _load_checkpoint(ck, plan.key)
+    note = None
+    if why is not None:
+        note = f"the checkpoint in '{out}' is {why}: starting afresh"
+    t_sim = 0.0
+    if state is None:
+        t0 = time.perf_counter()
+        start = evaluate(plan, None)
+        t_sim += time.perf_counter() - t0
+        state = {"format": FORMAT, "key": plan.key, "gen": 0, "evals": 0,
+                 "algorithm": make_algorithm(plan), "history": [],
+                 "start": {k: v[0] for k, v in start.items()},
+                 "best": None, "elapsed_s": 0.0}
+    resumed_at = state["gen"]
+    if progress:
+        progress(state["gen"], plan.gens, state["best"]["cost"] if state["best"] else None)
+    kill_after = os.environ.get(KILL_AFTER_ENV)
+    alg = state["algorithm"]
+    t_gens = time.perf_counter()
+    while state["gen"] < plan.gens:
+        from pymoo.core.evaluator import Evaluator
+        from pymoo.problems.static import StaticProblem
+
+        pop = alg.ask()
+        X = pop.get("X")
+        gains = decode(plan, X)
+        t0 = time.perf_counter()
+        res = evaluate(plan, gains)
+        t_sim += time.perf_counter() - t0
+        F = objectives(plan, res)
+        cost = res["cost"].sum(axis=1)
+        Evaluator().eval(StaticProblem(alg.problem, F=F), pop)
+        pop.set("cost", cost)
+        alg.tell(infills=pop)
+        i = int(np.argmin(cost))
+        if state["best"] is None or cost[i] < state["best"]["cost"]:
+            state["best"] = {"x": X[i].copy(), "gains": gains[i].copy(),
+                             "cost": float(cost[i]), "gen": state["gen"] + 1,
+                             "flights": {k: v[i].copy() for k, v in res.items()}}
+        state["gen"] += 1
+        state["evals"] += len(pop)
+        state["history"].append({
+            "gen": state["gen"], "evals": state["evals"], "best": state["best"]["cost"],
+            "gen_best": float(cost[i]), "gen_mean": float(np.mean(cost)),
+            "pop_mean": float(np.mean(alg.pop.get("cost"))),
+            "gen_failed_flights": int(np.count_nonzero(res["status"]))})
+        state["elapsed_s"] += time.perf_counter() - t_gens
+        t_gens = time.perf_counter()
+        _on_out(out, _atomic_write, ck, _dumps(state))
+        _on_out(out, _atomic_write, out / HISTORY_NAME,
+                _history_csv(state["history"]).encode())
+        if progress:
+            progress(state["gen"], plan.gens, state["best"]["cost"])
+        if kill_after is not None and state["gen"] == int(kill_after):
+            import signal
+            os.kill(os.getpid(), signal.SIGKILL)
+
+    best, start = state["best"], state["start"]
+    start_cost = float(start["cost"].sum())
+    _on_out(out, _atomic_write, out / GAINS_NAME,
+            gains_toml(plan, best["gains"], best["cost"], start_cost).encode())
+    _on_out(out, _atomic_write, out / HISTORY_NAME, _history_csv(state["history"]).encode())
+    _on_out(out, draw_convergence, plan, state["history"], start_cost, out / CONVERGENCE_NAME)
+    front = None
+    if plan.n_obj == 2:
+        popF = alg.pop.get("F")
+        front_pop = alg.opt
+        Ff, Xf = front_pop.get("F"), front_pop.get("X")
+        bestF = np.array([(best["flights"]["tracking"] + best["flights"]["penalty"]).sum(),
+                          best["flights"]["second"].sum()])
+        _on_out(out, draw_pareto, plan, popF, Ff, bestF, out / PARETO_NAME)
+        gv = decode(plan, Xf)
+        lines = [",".join(["tracking", plan.objective2] + [p.name for p in plan.params])]
+        for f, v in sorted(zip(Ff.tolist(), gv.tolist())):
+            lines.append(",".join(repr(float(a)) for a in (*f, *v)))
+        _on_out(out, _atomic_write, out / PARETO_CSV, ("\n".join(lines) + "\n").encode())
+        front = len(Ff)
+    from .sim.layout import STATUS_NAMES
+    summary = {
+        "scenarios": plan.specs, "algorithm": plan.algorithm, "pop": plan.pop,
+        "gens": plan.gens, "seed": plan.seed, "scale": plan.scale,
+        "weights": vars(plan.weights), "objective2": plan.objective2,
+        "params": [{"name": p.name, "start": p.start, "low": p.low, "high": p.high,
+                    "best": float(v)} for p, v in zip(plan.params, best["gains"])],
+        "start_cost": start_cost, "best_cost": best["cost"], "best_gen": best["gen"],
+        "reduction": 1.0 - best["cost"] / start_cost if start_cost > 0 else None,
+        "evals": state["evals"], "flights_flown": state["evals"] * len(plan.flights),
+        "flights": [{**f, **{f"start_{k}": float(start[k][j]) for k in
+                             ("cost", "tracking", "chattering", "penalty", "t_end")},
+                     "start_status": STATUS_NAMES[int(start["status"][j])],
+                     **{f"best_{k}": float(best["flights"][k][j]) for k in
+                        ("cost", "tracking", "chattering", "penalty", "t_end")},
+                     "best_status": STATUS_NAMES[int(best["flights"]["status"][j])]}
+                    for j, f in enumerate(plan.flights)],
+        "pareto_front": front, "resumed_at_gen": resumed_at,
+        "tune_s_total": state["elapsed_s"], "this_run_s": time.perf_counter() - t_start,
+        "this_run_sim_s": t_sim}
+    from .io import write_json
+    tmp = out / f".tmp-{uuid.uuid4().hex[:8]}-{SUMMARY_NAME}"
+    _on_out(out, write_json, tmp, summary)
+    os.replace(tmp, out / SUMMARY_NAME)
+    summary.update(out=str(out), note=note, gains_file=str(out / GAINS_NAME))
+    return summary
