@@ -257,3 +257,23 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path):
     (tmp_path / "c.toml").write_text("[controller]\nlam = { z = -1.0 }\n")
     one_line_error(quadsmc(tmp_path, "run", "physical-nominal", "--gains", "c.toml"),
                    "controller.lam.z")
+
+
+def test_normalized_cost_weighs_each_flight_by_its_start_cost():
+    """--normalize: the start gains score 1 per finished flight; a flight the
+    start gains lose is scaled like the others; penalties stay absolute."""
+    import types
+
+    import numpy as np
+
+    from quadsmc.tune import Weights, total_cost
+
+    plan = types.SimpleNamespace(weights=Weights(normalize=True))
+    start = {"cost": np.array([2.0, 8.0, 1004.0]), "penalty": np.array([0.0, 0.0, 1000.0])}
+    res = {"cost": np.array([[2.0, 8.0, 1004.0], [1.0, 4.0, 5.0]]),
+           "penalty": np.array([[0.0, 0.0, 1000.0], [0.0, 0.0, 0.0]])}
+    got = total_cost(plan, res, start)
+    # flight 3's base is the mean of the finished flights' bases, (2 + 8) / 2 = 5
+    np.testing.assert_allclose(got, [1 + 1 + 4 / 5 + 1000, 0.5 + 0.5 + 5 / 5])
+    plain = types.SimpleNamespace(weights=Weights())
+    np.testing.assert_allclose(total_cost(plain, res, start), [1014.0, 10.0])

@@ -221,6 +221,9 @@ def tune(
     w_chat: Annotated[float, typer.Option(help="cost weight of the chattering of U2..U4 "
                                                "[per N m/s]")] = 1.0,
     w_os: Annotated[float, typer.Option(help="cost weight of the z overshoot [per %]")] = 0.05,
+    w_psi: Annotated[float, typer.Option(help="cost weight of the yaw ITAE")] = 1.0,
+    normalize: Annotated[bool, typer.Option(
+        help="divide each flight's cost by its cost with the start gains")] = False,
     fail_penalty: Annotated[float, typer.Option(
         help="cost of a flight that diverged or left the envelope")] = 1e3,
     fail_per_s: Annotated[float, typer.Option(
@@ -244,7 +247,9 @@ def tune(
         with _user_errors(label):
             plan = plan_tune(scenarios, params, bounds, controller=controller,
                              algorithm=algorithm, pop=pop, gens=gens, seed=seed, scale=scale,
-                             weights=Weights(w_chat, w_os, fail_penalty, fail_per_s),
+                             weights=Weights(w_chat=w_chat, w_os=w_os, w_psi=w_psi,
+                                             fail_penalty=fail_penalty, fail_per_s=fail_per_s,
+                                             normalize=normalize),
                              objective2=objective2, sets=set_ or [], mode=mode)
             from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                        TimeElapsedColumn, TimeRemainingColumn)

@@ -94,8 +94,10 @@ class Weights:
 
     w_chat: float = 1.0           # per N m/s of chattering (U2..U4 summed)
     w_os: float = 0.05            # per % of z overshoot
+    w_psi: float = 1.0            # per rad s^2 of yaw ITAE (x, y, z ITAE weigh 1 per m s^2)
     fail_penalty: float = 1e3     # a flight that diverged or left the envelope
     fail_per_s: float = 100.0     # and per second of flight it did not fly
+    normalize: bool = False       # each flight's cost over its cost with the start gains
 
     def check(self) -> None:
         for k, v in vars(self).items():
@@ -392,7 +394,7 @@ def decode(plan: TunePlan, X: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------- #
 def flight_terms(rows: np.ndarray, n_valid: np.ndarray, t_from: np.ndarray) -> dict:
     """The cost terms of each flight of a kernel log (vectorised
-    :mod:`quadsmc.metrics`): ITAE of x, y, z; chattering and effort of U2..U4
+    :mod:`quadsmc.metrics`): ITAE of x, y, z, psi; chattering and effort of U2..U4
     from ``t_from``; z overshoot; t_end.  ``nan`` where a window is empty."""
     from .sim.layout import COL
     n, L, _ = rows.shape
@@ -406,7 +408,7 @@ def flight_terms(rows: np.ndarray, n_valid: np.ndarray, t_from: np.ndarray) -> d
     dt = np.where(pair, t[:, 1:] - t[:, :-1], 0.0)
     out = {}
     with np.errstate(invalid="ignore", divide="ignore"):
-        for c in ("x", "y", "z"):
+        for c in ("x", "y", "z", "psi"):
             f = np.where(win, (t - t0) * np.abs(rows[:, :, COL[f"{c}_ref"]] - rows[:, :, COL[c]]),
                          0.0)
             out[f"itae_{c}"] = np.where(n_win > 0, np.sum(
@@ -438,7 +440,7 @@ def combine(terms: dict, failed: np.ndarray, duration: np.ndarray, weights: Weig
     def z(a):
         return np.where(np.isfinite(a), a, 0.0)
     tracking = (z(terms["itae_x"]) + z(terms["itae_y"]) + z(terms["itae_z"])
-                + weights.w_os * z(terms["os_z"]))
+                + weights.w_psi * z(terms["itae_psi"]) + weights.w_os * z(terms["os_z"]))
     chat = z(terms["chat_U2"]) + z(terms["chat_U3"]) + z(terms["chat_U4"])
     effort = z(terms["effort_U2"]) + z(terms["effort_U3"]) + z(terms["effort_U4"])
     penalty = np.where(failed, weights.fail_penalty
@@ -446,6 +448,20 @@ def combine(terms: dict, failed: np.ndarray, duration: np.ndarray, weights: Weig
     return {"tracking": tracking, "chattering": chat, "effort": effort, "penalty": penalty,
             "cost": tracking + weights.w_chat * chat + penalty,
             "second": (chat if objective2 == "chattering" else effort) + penalty}
+
+
+def total_cost(plan: TunePlan, res: dict, start: dict) -> np.ndarray:
+    """Each candidate's cost summed over its flights.  With ``normalize`` a
+    flight's cost (less any failure penalty) is divided by the start gains'
+    cost of that flight, so that no one flight dominates the sum; failure
+    penalties stay absolute."""
+    if not plan.weights.normalize:
+        return res["cost"].sum(axis=1)
+    base = np.maximum(start["cost"] - start["penalty"], 1e-12)
+    ok = start["penalty"] == 0
+    if ok.any() and not ok.all():   # a flight the start gains lose: scale it like the others
+        base = np.where(ok, base, np.mean(base[ok]))
+    return ((res["cost"] - res["penalty"]) / base + res["penalty"]).sum(axis=1)
 
 
 def evaluate(plan: TunePlan, gains: np.ndarray | None) -> dict:
@@ -492,9 +508,9 @@ def evaluate(plan: TunePlan, gains: np.ndarray | None) -> dict:
     return res
 
 
-def objectives(plan: TunePlan, res: dict) -> np.ndarray:
+def objectives(plan: TunePlan, res: dict, start: dict) -> np.ndarray:
     if plan.n_obj == 1:
-        return res["cost"].sum(axis=1)[:, None]
+        return total_cost(plan, res, start)[:, None]
     return np.stack([(res["tracking"] + res["penalty"]).sum(axis=1),
                      res["second"].sum(axis=1)], axis=1)
 
@@ -507,7 +523,8 @@ def flight_cost_from_metrics(summary: dict, weights: Weights = Weights()) -> dic
     def g(c, m):
         v = ch.get(c, {}).get(m)
         return v if v is not None and math.isfinite(v) else 0.0
-    tracking = g("x", "itae") + g("y", "itae") + g("z", "itae") + weights.w_os * g("z", "overshoot")
+    tracking = (g("x", "itae") + g("y", "itae") + g("z", "itae") + weights.w_psi * g("psi", "itae")
+                + weights.w_os * g("z", "overshoot"))
     chat = g("phi", "chattering") + g("theta", "chattering") + g("psi", "chattering")
     failed = summary["status"] != "finished"
     penalty = (weights.fail_penalty + weights.fail_per_s
@@ -758,8 +775,8 @@ def run_tune(plan: TunePlan, out: Path | None = None, progress=None) -> dict:
         t0 = time.perf_counter()
         res = evaluate(plan, gains)
         t_sim += time.perf_counter() - t0
-        F = objectives(plan, res)
-        cost = res["cost"].sum(axis=1)
+        F = objectives(plan, res, state["start"])
+        cost = total_cost(plan, res, state["start"])
         Evaluator().eval(StaticProblem(alg.problem, F=F), pop)
         pop.set("cost", cost)
         alg.tell(infills=pop)
@@ -787,7 +804,7 @@ def run_tune(plan: TunePlan, out: Path | None = None, progress=None) -> dict:
             os.kill(os.getpid(), signal.SIGKILL)
 
     best, start = state["best"], state["start"]
-    start_cost = float(start["cost"].sum())
+    start_cost = float(total_cost(plan, {k: v[None] for k, v in start.items()}, start)[0])
     _on_out(out, _atomic_write, out / GAINS_NAME,
             gains_toml(plan, best["gains"], best["cost"], start_cost).encode())
     _on_out(out, _atomic_write, out / HISTORY_NAME, _history_csv(state["history"]).encode())
