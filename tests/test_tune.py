@@ -277,3 +277,15 @@ def test_normalized_cost_weighs_each_flight_by_its_start_cost():
     np.testing.assert_allclose(got, [1 + 1 + 4 / 5 + 1000, 0.5 + 0.5 + 5 / 5])
     plain = types.SimpleNamespace(weights=Weights())
     np.testing.assert_allclose(total_cost(plain, res, start), [1014.0, 10.0])
+
+
+def test_tuned_c2_finding_is_measured(tmp_path):
+    """reproduce's GA finding on C2: a seeded GA on the thesis ASMC, then C2
+    measured on a run with the written gains (a verdict with numbers)."""
+    from quadsmc.report.reproduce import tuned_c2
+
+    f = tuned_c2(tmp_path / "t")
+    assert f["claim"] == "C2" and f["verdict"] in {"holds", "does not hold"}
+    assert f["numbers"]["max_abs_ex_m"] >= 0 and f["numbers"]["max_abs_ey_m"] >= 0
+    assert f["tune"]["best_cost"] <= f["tune"]["start_cost"]
+    assert (tmp_path / "t" / "best-gains.toml").is_file()

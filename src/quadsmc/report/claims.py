@@ -326,3 +326,14 @@ def claims_markdown(claims, modes=("ideal", "physical")) -> str:
         lines.append(f"| {c['id']} | {c['claim']} ({c['section']}) | " + " | ".join(cells) +
                      f" | {fig} |")
     return "\n".join(lines) + "\n"
+
+
+def tuning_markdown(tuning: dict | None) -> str:
+    """The GA finding on C2 (issue 6), as a line under the claims table."""
+    if not tuning:
+        return ""
+    t = tuning["tune"]
+    return (f"\nWith GA-tuned gains ({t['params']}, pop {t['pop']} x {t['gens']} generations, "
+            f"seed {t['seed']}; cost {t['start_cost']:.3g} -> {t['best_cost']:.3g}; "
+            f"`{tuning['gains_file']}`), claim {tuning['claim']} in {tuning['mode']} mode: "
+            f"{tuning['value']}: **{tuning['verdict']}**.\n")

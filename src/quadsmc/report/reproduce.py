@@ -13,7 +13,7 @@ from ..io import atomic_dir, write_json
 from ..metrics import flight_metrics
 from ..scenarios import load
 from ..sim.runner import simulate
-from .claims import claims_markdown, evaluate_claims
+from .claims import claims_markdown, evaluate_claims, tuning_markdown
 
 THESIS_SCENARIOS = (
     "thesis-openloop-throttle", "thesis-openloop-roll", "thesis-openloop-pitch",
@@ -70,6 +70,27 @@ def claim_view(results) -> dict:
     return view
 
 
+def tuned_c2(out: Path, seed: int = 0) -> dict:
+    """Issue 6's question, measured: does a GA (the thesis's own tuning method)
+    find gains of the thesis ASMC for which C2 holds in ideal mode?  A small
+    seeded GA over the surface slopes and adaptation gains, then C2 on a full
+    run with the best gains."""
+    from ..runs import gains_sets
+    from ..tune import plan_tune, run_tune
+    from .claims import c2
+    spec = dict(params="lam.xy,lam.att,lam.z,beta", bounds="0.3x:3x", pop=16, gens=8)
+    plan = plan_tune(["thesis-nominal"], spec["params"], spec["bounds"], pop=spec["pop"],
+                     gens=spec["gens"], seed=seed, sets=["duration=10", "metrics.t_from=2"],
+                     mode="ideal")
+    res = run_tune(plan, out=out)
+    r = simulate(load("thesis-nominal", sets=gains_sets(out / "best-gains.toml"),
+                      mode="ideal"))[0]
+    entry = c2({"thesis-nominal": {"ideal": [r]}}, "ideal")
+    return {"claim": "C2", "mode": "ideal", "tune": {**spec, "seed": seed,
+            "start_cost": res.get("start_cost"), "best_cost": res.get("best_cost")},
+            "gains_file": f"{out.name}/best-gains.toml", **entry}
+
+
 def metrics_table(results) -> pd.DataFrame:
     rows = []
     for scen, by_mode in results.items():
@@ -96,13 +117,15 @@ def reproduce(out: Path, quick: bool = False, show_progress: bool = True) -> dic
         with atomic_dir(Path(out)) as tmp:
             figs = write_figures(results, tmp)
             claims = evaluate_claims(claim_view(results), CLAIM_MODES, FIGURE_IDS)
+            tuning = None if quick else tuned_c2(tmp / "tune-c2")
             write_json(tmp / "claims.json", {"quick": quick, "modes": list(CLAIM_MODES),
-                                             "mode_notes": MODE_NOTES, "claims": claims})
+                                             "mode_notes": MODE_NOTES, "claims": claims,
+                                             "tuning": tuning})
             (tmp / "claims.md").write_text(
                 "# The thesis's claims, measured\n\n" + ("(quick run: short horizons, most "
                                                          "claims not measurable)\n\n" if quick else "")
                 + "".join(f"- **{m}**: {MODE_NOTES[m]}\n" for m in CLAIM_MODES) + "\n"
-                + claims_markdown(claims, CLAIM_MODES))
+                + claims_markdown(claims, CLAIM_MODES) + tuning_markdown(tuning))
             metrics_table(results).to_csv(tmp / "metrics.csv", index=False)
         progress.advance(task)
     return {"out": str(out), "figures": len(figs), "claims": claims,
