@@ -95,3 +95,17 @@ def atomic_dir(out: Path):
             shutil.rmtree(old, ignore_errors=True)
         else:
             old.unlink(missing_ok=True)
+
+
+def save_png(fig, path: Path) -> None:
+    """Save a matplotlib figure as ``path`` atomically (temp file, then
+    rename) and close it."""
+    import matplotlib.pyplot as plt
+    path = Path(path)
+    tmp = path.parent / f".tmp-{uuid.uuid4().hex[:8]}-{path.name}"
+    try:
+        fig.savefig(tmp, format="png")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)

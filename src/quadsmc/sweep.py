@@ -64,6 +64,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import QuadsmcError
+from .io import save_png
 
 SWEEP_LOG_DT = 0.01          # s: the log the metrics are computed from (100 Hz)
 DEFAULT_CHUNK = 256          # vehicles per batch
@@ -756,13 +757,7 @@ def draw_map(results: pd.DataFrame, plan: Plan, metric: str, path: Path) -> None
     if legend:
         axp.legend(handles=legend, loc="upper left", bbox_to_anchor=(0, -0.12), ncol=3,
                    fontsize="small", frameon=False)
-    tmp = path.parent / f".tmp-{uuid.uuid4().hex[:8]}-{path.name}"
-    try:
-        fig.savefig(tmp, format="png")
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        tmp.unlink(missing_ok=True)
+    save_png(fig, path)
 
 
 # --------------------------------------------------------------------------- #

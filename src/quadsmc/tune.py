@@ -65,6 +65,7 @@ import numpy as np
 from pymoo.core.problem import Problem
 
 from .errors import QuadsmcError
+from .io import save_png
 
 FORMAT = 1                       # bump when the meaning of a checkpoint changes
 CHECKPOINT = "checkpoint.pkl"
@@ -627,14 +628,7 @@ def _history_csv(history: list[dict]) -> str:
 
 
 def _png(path: Path, fig) -> None:
-    import matplotlib.pyplot as plt
-    tmp = path.parent / f".tmp-{uuid.uuid4().hex[:8]}-{path.name}"
-    try:
-        fig.savefig(tmp, format="png")
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        tmp.unlink(missing_ok=True)
+    save_png(fig, path)
 
 
 def draw_convergence(plan: TunePlan, history: list[dict], start_cost: float, path: Path) -> None:
