@@ -115,6 +115,13 @@ def channel(k, e, de, C, cs, law, switching, info):
 
 
 @jitable
+def hold_initial_error(cs, k, r, dr, ddr, y, dy):
+    """Store prefilter channel k's initial error, its rate and the
+    reference's acceleration (channels x, y, z, psi)."""
+    cs[S_E0 + k], cs[S_DE0 + k], cs[S_DDE0 + k] = r - y, dr - dy, ddr
+
+
+@jitable
 def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     """One control update of the sliding-mode family: U1..U4 into u[0:4], the
     info vector into u[4:]; advances the controller state ``cs``."""
@@ -129,11 +136,10 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
             cs[S_INT + k] = 0.0
         cs[S_MHAT] = C[A_M]
         cs[S_T0] = t
-        cs[S_E0], cs[S_DE0] = xr - obs[X], dxr - obs[DX]
-        cs[S_E0 + 1], cs[S_DE0 + 1] = yr - obs[Y], dyr - obs[DY]
-        cs[S_E0 + 2], cs[S_DE0 + 2] = zr - obs[Z], dzr - obs[DZ]
-        cs[S_E0 + 3], cs[S_DE0 + 3] = psr - obs[PSI], dpsr - obs[DPSI]
-        cs[S_DDE0], cs[S_DDE0 + 1], cs[S_DDE0 + 2], cs[S_DDE0 + 3] = ddxr, ddyr, ddzr, ddpsr
+        hold_initial_error(cs, 0, xr, dxr, ddxr, obs[X], obs[DX])
+        hold_initial_error(cs, 1, yr, dyr, ddyr, obs[Y], obs[DY])
+        hold_initial_error(cs, 2, zr, dzr, ddzr, obs[Z], obs[DZ])
+        hold_initial_error(cs, 3, psr, dpsr, ddpsr, obs[PSI], obs[DPSI])
         cs[S_T0XY] = t
         cs[S_Z0] = obs[Z]
         cs[S_AIR] = 0.0
@@ -144,9 +150,8 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
         if obs[Z] - cs[S_Z0] > C[C_LIFT]:
             cs[S_AIR] = 1.0
         else:
-            cs[S_E0], cs[S_DE0] = xr - obs[X], dxr - obs[DX]
-            cs[S_E0 + 1], cs[S_DE0 + 1] = yr - obs[Y], dyr - obs[DY]
-            cs[S_DDE0], cs[S_DDE0 + 1] = ddxr, ddyr
+            hold_initial_error(cs, 0, xr, dxr, ddxr, obs[X], obs[DX])
+            hold_initial_error(cs, 1, yr, dyr, ddyr, obs[Y], obs[DY])
             cs[S_T0XY] = t
             cs[S_INT + CH_X], cs[S_INT + CH_Y] = 0.0, 0.0
             cs[S_GAMMA + CH_X], cs[S_GAMMA + CH_Y] = C[C_GAMMA0 + CH_X], C[C_GAMMA0 + CH_Y]
@@ -448,5 +453,3 @@ class Controller:
                        float(Omega), self.R, self.C, self.law, self.switching, cs, u)
         return u[:4].copy(), cs, u[4:].copy()
 
-
-__all__ = ["Controller", "ControllerConfig", "control_update", "S_SAT"]

@@ -197,49 +197,51 @@ def c8(results, mode):
     return _entry(_verdict(ok), val, {"max_abs_pos_error_after_3s_m": nums, "failed": bad_runs})
 
 
-def _asmc_smc(results, mode):
-    a = _res(results, "thesis-wind", mode, "wind+1.8")
-    s = _res(results, "thesis-smc-wind", mode, "wind+1.8")
-    for r in (a, s):
+def _asmc_vs_smc(results, mode, measure):
+    """``measure(flight)`` of the ASMC and the SMC flight in the +1.8 wind, as
+    ({"asmc": ..., "smc": ...}, None), or (None, the not-measured entry)."""
+    runs = {"asmc": _res(results, "thesis-wind", mode, "wind+1.8"),
+            "smc": _res(results, "thesis-smc-wind", mode, "wind+1.8")}
+    for r in runs.values():
         if (bad := _needs(r, 16.0)):
-            return bad
-    return a, s
+            return None, _na(bad)
+    return {k: measure(r) for k, r in runs.items()}, None
+
+
+def _window_max_error(r, ch, t0, t1):
+    d = r.data
+    return max_abs_error(d["t"].to_numpy(), d[ch].to_numpy(), d[f"{ch}_ref"].to_numpy(),
+                         t_from=t0, t_to=t1)
+
+
+def _control_chattering(r, t0, t1):
+    t = r.data["t"].to_numpy()
+    return sum(chattering_index(t, r.data[u].to_numpy(), t0, t1) for u in ("U2", "U3", "U4"))
 
 
 def c9(results, mode):
-    pair = _asmc_smc(results, mode)
-    if isinstance(pair[0], str):
-        return _na(pair)
-    a, s = pair
-    ta = recovery_time(a.data, ("phi",), 5.0, 0.01)
-    tsm = recovery_time(s.data, ("phi",), 5.0, 0.01)
-    ok = ta <= 0.2 and tsm > ta
-    return _entry(_verdict(ok), f"roll back within 0.01 rad after the 5 s step: ASMC {ta:.2f} s, "
-                  f"SMC {tsm:.2f} s", {"asmc_s": ta, "smc_s": tsm})
+    rec, na = _asmc_vs_smc(results, mode, lambda r: recovery_time(r.data, ("phi",), 5.0, 0.01))
+    if na:
+        return na
+    ok = rec["asmc"] <= 0.2 and rec["smc"] > rec["asmc"]
+    return _entry(_verdict(ok), f"roll back within 0.01 rad after the 5 s step: ASMC "
+                  f"{rec['asmc']:.2f} s, SMC {rec['smc']:.2f} s",
+                  {"asmc_s": rec["asmc"], "smc_s": rec["smc"]})
 
 
 def c10(results, mode):
-    pair = _asmc_smc(results, mode)
-    if isinstance(pair[0], str):
-        return _na(pair)
-    peaks = {}
-    for name, r in zip(("asmc", "smc"), pair):
-        d, t = r.data, r.data["t"].to_numpy()
-        peaks[name] = max_abs_error(t, d["theta"].to_numpy(), d["theta_ref"].to_numpy(),
-                                    t_from=5.0, t_to=15.0)
+    peaks, na = _asmc_vs_smc(results, mode, lambda r: _window_max_error(r, "theta", 5.0, 15.0))
+    if na:
+        return na
     ok = peaks["asmc"] <= 0.01 < peaks["smc"]
     return _entry(_verdict(ok), f"peak pitch error in the wind: ASMC {peaks['asmc']:.4f} rad, "
                   f"SMC {peaks['smc']:.4f} rad", {"peak_abs_etheta_rad": peaks})
 
 
 def c11(results, mode):
-    pair = _asmc_smc(results, mode)
-    if isinstance(pair[0], str):
-        return _na(pair)
-    ch = {}
-    for name, r in zip(("asmc", "smc"), pair):
-        d, t = r.data, r.data["t"].to_numpy()
-        ch[name] = sum(chattering_index(t, d[u].to_numpy(), 5.5, 15.0) for u in ("U2", "U3", "U4"))
+    ch, na = _asmc_vs_smc(results, mode, lambda r: _control_chattering(r, 5.5, 15.0))
+    if na:
+        return na
     ratio = ch["smc"] / ch["asmc"] if ch["asmc"] > 0 else math.inf
     return _entry(_verdict(ratio >= 2.0), f"chattering (TV of U2+U3+U4 per s, 5.5-15 s): ASMC "
                   f"{ch['asmc']:.3g}, SMC {ch['smc']:.3g} (ratio {ratio:.1f})",

@@ -271,5 +271,3 @@ def simulate_batch(x0, P, C, R, D, cfg, env, dt, n_steps, ctrl_every, log_every,
         status[i] = st
         n_valid[i] = rows
 
-
-N_COL_KERNEL = N_COL
