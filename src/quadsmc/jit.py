@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numba
 from numba import njit, prange  # noqa: F401  (re-exported)
-from numba.extending import register_jitable
+from numba.core import cgutils, types
+from numba.extending import intrinsic, overload, register_jitable
 
 
 #: numpy's error model: a division by zero gives inf/nan instead of raising,
@@ -52,3 +53,37 @@ def _source_key() -> str:
 if not os.environ.get("NUMBA_CACHE_DIR"):
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     numba.config.CACHE_DIR = str(base / "quadsmc" / f"numba-{_source_key()}")
+
+
+# --- borrowed arrays: no reference counting in the hot loop ------------------
+
+def borrow(a):
+    """``a`` itself in Python; in compiled code, a view of ``a`` that owns no
+    reference (null meminfo).
+
+    numba increments and decrements an array's reference count, with atomic
+    instructions, whenever it passes the array to a helper that is not inlined.
+    In the kernel's step loop that was most of the time, and on a view of a
+    shared array (a row of the batch's parameters) the threads contended for
+    one counter.  A borrowed view skips all of it.  The caller must keep ``a``
+    alive while the view is used: borrow from arrays that outlive the loop."""
+    return a
+
+
+@intrinsic
+def _borrow(typingctx, a):
+    if not isinstance(a, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        view = cgutils.create_struct_proxy(sig.args[0])(context, builder, value=args[0])
+        view.meminfo = cgutils.get_null_value(view.meminfo.type)
+        view.parent = cgutils.get_null_value(view.parent.type)
+        return view._getvalue()
+
+    return a(a), codegen
+
+
+@overload(borrow, jit_options=JIT_OPTIONS)
+def _borrow_overload(a):
+    return lambda a: _borrow(a)

@@ -19,7 +19,7 @@ from ..control.asmc import control_update
 from ..control.layout import (ALLOC_AIRMODE, ALLOC_PRIORITY, I_AX, I_AY, I_GAMMA, I_MHAT, I_PHI_REF, I_S,
                               MAX_DELAY, N_INFO, N_S, S_SAT)
 from ..disturbance import dist_eval
-from ..jit import jitable, jitable_inline, njit, prange
+from ..jit import borrow, jitable, jitable_inline, njit, prange
 from ..model.dynamics import observe_into, plant_rhs
 from ..model.rotors import clamped_speed, mix, unmix_squared
 from ..params import A_B, A_D, A_L, A_TAU, A_WMAX
@@ -220,6 +220,18 @@ def write_row(row, t, obs, x, u, R, act, cmd, P, sat):
     row[46] = 1.0 if sat else 0.0
 
 
+# the per-vehicle scratch block of simulate_batch: offsets
+W_X = 0
+W_OBS = W_X + NX
+W_MEAS = W_OBS + 12
+W_BUF = W_MEAS + 12
+W_CS = W_BUF + MAX_DELAY * 12
+W_U = W_CS + N_S
+W_CMD = W_U + 4 + N_INFO
+W_K = W_CMD + 4                  # k1..k4 and the stage state, NX each
+N_WORK = W_K + 5 * NX
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def simulate_batch(x0, P, C, R, D, cfg, env, dt, n_steps, ctrl_every, log_every,
                    log, status, n_valid):
@@ -229,17 +241,22 @@ def simulate_batch(x0, P, C, R, D, cfg, env, dt, n_steps, ctrl_every, log_every,
     ``status[i]`` and ``n_valid[i]`` (rows written, all valid)."""
     n = x0.shape[0]
     n_log = log.shape[1]
+    # every vehicle's scratch arrays, owned here for the whole loop, used
+    # through borrowed views (no reference counting per helper call)
+    work = np.zeros((n, N_WORK))
     for i in prange(n):
-        x = x0[i].copy()
-        obs = np.zeros(12)
-        meas = np.zeros(12)
-        buf = np.zeros((MAX_DELAY, 12))
-        cs = np.zeros(N_S)
-        u = np.zeros(4 + N_INFO)
-        cmd = np.zeros(4)
-        k1, k2, k3, k4, xt = (np.zeros(NX), np.zeros(NX), np.zeros(NX),
-                              np.zeros(NX), np.zeros(NX))
-        Pi, Ci, Ri, Di = P[i], C[i], R[i], D[i]
+        w = borrow(work[i])
+        x = w[W_X:W_X + NX]
+        obs, meas = w[W_OBS:W_OBS + 12], w[W_MEAS:W_MEAS + 12]
+        buf = w[W_BUF:W_BUF + MAX_DELAY * 12].reshape((MAX_DELAY, 12))
+        cs, u, cmd = w[W_CS:W_CS + N_S], w[W_U:W_U + 4 + N_INFO], w[W_CMD:W_CMD + 4]
+        k1, k2, k3, k4, xt = (w[W_K:W_K + NX], w[W_K + NX:W_K + 2 * NX],
+                              w[W_K + 2 * NX:W_K + 3 * NX], w[W_K + 3 * NX:W_K + 4 * NX],
+                              w[W_K + 4 * NX:W_K + 5 * NX])
+        for j in range(NX):
+            x[j] = x0[i, j]
+        Pi, Ci, Ri, Di = borrow(P[i]), borrow(C[i]), borrow(R[i]), borrow(D[i])
+        envi, logi = borrow(env), borrow(log[i])
         model, act, ground = cfg[i, CFG_MODEL], cfg[i, CFG_ACTUATOR], cfg[i, CFG_GROUND] != 0
         kind, law, sw = cfg[i, CFG_CTRL], cfg[i, CFG_LAW], cfg[i, CFG_SWITCH]
         sat_box, alloc = cfg[i, CFG_SATURATE], cfg[i, CFG_ALLOC]
@@ -251,7 +268,7 @@ def simulate_batch(x0, P, C, R, D, cfg, env, dt, n_steps, ctrl_every, log_every,
         for step in range(n_steps + 1):
             t = step * dt
             observe_into(model, x, obs)
-            st = check_status(obs, x, env)
+            st = check_status(obs, x, envi)
             if st != FINISHED:
                 break
             if step % ctrl_every == 0:
@@ -263,7 +280,7 @@ def simulate_batch(x0, P, C, R, D, cfg, env, dt, n_steps, ctrl_every, log_every,
                 k_ctrl += 1
             if log_every > 0 and step % log_every == 0:
                 if rows < n_log:
-                    write_row(log[i, rows], t, obs, x, u, Ri, act, cmd, Pi, sat)
+                    write_row(logi[rows], t, obs, x, u, Ri, act, cmd, Pi, sat)
                 rows += 1
             if step == n_steps:
                 break
