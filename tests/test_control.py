@@ -276,3 +276,47 @@ def test_lyapunov_attitude_violations_are_discretisation_effects():
     # linearly with the step: 10x smaller step, > 10x smaller growth
     assert counts[1e-3] > 0.0                 # there is something to shrink
     assert counts[1e-4] < counts[1e-3] / 10, counts
+
+
+# ------------------------------------------------------------------ light vehicles
+def _mass_ctrl(**opts):
+    cfg = ControllerConfig(name="asmc-physical", adaptive_law="integral", gamma_m=0.2, **opts)
+    return Controller(cfg, P, gains(), REF, DTC)
+
+
+def test_relative_mass_rate_scales_the_update_with_the_estimate():
+    """m_hat' = gamma_m (m_hat/m) s_z (g + a_z): the additive law's step at
+    m_hat = m, twice it at m_hat = 2 m."""
+    obs = random_obs(np.random.default_rng(3))
+    steps = {}
+    for rel in (False, True):
+        ctrl = _mass_ctrl(relative_mass_rate=rel)
+        _, state, _ = ctrl.step(0.2, obs, ctrl.init())
+        for k in (1.0, 2.0):
+            st = state.copy()
+            st[S_MHAT] = k * P.m
+            _, s1, _ = ctrl.step(0.2 + DTC, obs, st)
+            steps[rel, k] = s1[S_MHAT] - st[S_MHAT]
+    assert steps[False, 1.0] != 0.0
+    assert steps[True, 1.0] == pytest.approx(steps[False, 1.0], rel=1e-12)
+    assert steps[True, 2.0] == pytest.approx(2.0 * steps[False, 2.0], rel=1e-12)
+
+
+@pytest.mark.parametrize("ratio", [0.1, 0.5, 0.8, 1.0, 3.0])
+def test_mass_scaled_attitude_surface(ratio):
+    """With the scaling on, the roll surface is s = sc lam e + de with
+    sc^2 = clip(m_hat / (knee m), floor, 1); off, sc = 1."""
+    floor, knee = 0.26, 0.9
+    sc2 = min(1.0, max(floor, ratio / knee))
+    obs = np.zeros(12)
+    obs[Z] = 1.0
+    s_phi = {}
+    for on in (False, True):
+        ctrl = _mass_ctrl(mass_scaled_attitude=floor if on else 0.0, mass_scale_knee=knee)
+        _, state, info = ctrl.step(0.0, obs, ctrl.init())
+        state[S_MHAT] = ratio * P.m
+        state[S_FILT:S_FILT + 4] = (0.05, 0.0, 0.0, 0.0)      # phi_ref 0.05, at rest
+        _, _, info = ctrl.step(DTC, obs, state)
+        s_phi[on] = info[I_S + CH_PHI]
+    assert s_phi[False] == pytest.approx(gains().vector("lam")[CH_PHI] * 0.05, rel=1e-12)
+    assert s_phi[True] == pytest.approx(math.sqrt(sc2) * s_phi[False], rel=1e-12)

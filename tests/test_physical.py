@@ -4,8 +4,12 @@ The thresholds are the issue's; only durations and step times are shortened."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+
+import quadsmc.scenarios
 
 from quadsmc.metrics import chattering_index, overshoot, settling_time
 from quadsmc.scenarios import load
@@ -84,19 +88,49 @@ def test_wind_recovery():
         assert _back_in(r.data, t1, dur) <= 1.0, r.case
 
 
-@pytest.mark.parametrize("case", [
-    pytest.param("m0.1", marks=pytest.mark.xfail(
-        strict=True, reason="unmet: the 0.1 kg plant (controller told 0.5 kg) leaves the "
-                            "envelope, see docs/physical-asmc.md")),
-    "m7"])
-def test_mass_extremes(case):
-    rs = [r for r in _run("physical-mass", "duration=8") if r.case == case]
-    (r,) = rs
-    assert r.status == "finished"
-    d = r.data
-    m = d.t.to_numpy() >= 6.0
-    for c in ("x", "y", "z"):
-        assert _err(d, c)[m].max() <= 0.05, c
+def test_every_mass_converges():
+    """All eight plant masses, 0.1-7 kg, the controller told 0.5 kg."""
+    rs = _run("physical-mass", "duration=8")
+    assert len(rs) == 8
+    for r in rs:
+        assert r.status == "finished", r.case
+        m = r.data.t.to_numpy() >= 6.0
+        for c in ("x", "y", "z"):
+            assert _err(r.data, c)[m].max() <= 0.05, (r.case, c)
+
+
+def test_lift_off_identifies_the_mass():
+    """The momentum over the climb to the lift height puts the mass estimate
+    within 10 % of the plant's, for every mass, a few control periods after
+    lift-off (from 0.5 kg; without the identification it stays near 0.5)."""
+    for on in (True, False):
+        for r in _run("physical-mass", "duration=0.6", f"controller.liftoff_mass={str(on).lower()}"):
+            d = r.data
+            z, m_hat = d.z.to_numpy(), d.m_hat.to_numpy()
+            j = int(np.argmax(z - z[0] > 0.03)) + 3         # the lift height is 3 cm
+            m_true = float(r.case[1:])
+            if on:
+                assert abs(m_hat[j] - m_true) <= 0.1 * m_true, r.case
+            elif r.case == "m0.1":
+                assert m_hat[j] > 0.4
+
+
+def test_light_masses_between_the_cases(tmp_path):
+    """Masses between the scenario's 0.1 and 0.3 kg converge too (the
+    mass-scaled loops are not tuned to the listed cases only)."""
+    src = (Path(quadsmc.scenarios.__file__).parent / "data" / "physical-mass.toml").read_text()
+    head = src[:src.index("[[cases]]")]
+    masses = (0.09, 0.12, 0.15, 0.2, 0.25)
+    cases = "".join(f'[[cases]]\nname = "m{m}"\nplant = {{ m = {m} }}\n\n' for m in masses)
+    f = tmp_path / "light.toml"
+    f.write_text(head + cases)
+    rs = simulate(load(str(f), sets=["duration=8"]))
+    assert [r.case for r in rs] == [f"m{m}" for m in masses]
+    for r in rs:
+        assert r.status == "finished", r.case
+        m = r.data.t.to_numpy() >= 6.0
+        for c in ("x", "y", "z"):
+            assert _err(r.data, c)[m].max() <= 0.05, (r.case, c)
 
 
 def test_chattering_against_smc():

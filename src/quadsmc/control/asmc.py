@@ -44,19 +44,19 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..jit import jitable, jitable_inline
 from ..model.rotors import mix
-from ..params import (A_B, A_G, A_IM, A_IXX, A_IYY, A_IZZ, A_L, A_D, A_M, A_WMAX,
+from ..params import (A_B, A_G, A_IM, A_IXX, A_IYY, A_IZZ, A_L, A_D, A_M, A_TAU, A_WMAX,
                       Airframe, Gains, N_AIRFRAME)
 from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
 from ..state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, DPHI, DPSI,
                      DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z)
 from .layout import (ALLOC_CODES, C_BETA, C_DEAD, C_DELAY, C_EPS, C_FILT_WN,
                      C_FILT_ZETA, C_FREEZE, C_GAMMA0, C_GAMMA_M, C_GMAX, C_K, C_KI,
-                     C_KP, C_LAM, C_LIFT, C_TCAP, C_M_HI, C_M_LO, C_NOISE, C_PREFILTER, C_SEED, C_SIGMA,
+                     C_KP, C_LIFT_MASS, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_LAM, C_LIFT, C_TCAP, C_M_HI, C_M_LO, C_NOISE, C_PREFILTER, C_SEED, C_SIGMA,
                      C_THRUST_TILT, C_TILT_MAX, C_W_OPEN, CTRL_CODES, CTRL_OPENLOOP,
                      I_AX, I_AY, I_GAMMA, I_MHAT, I_PHI_REF, I_S, LAW_CODES,
                      LAW_FIXED, LAW_INTEGRAL, LAW_PROPORTIONAL, MAX_DELAY, N_C,
                      N_INFO, N_S, S_AIR, S_DE0, S_E0, S_FILT, S_GAMMA, S_INT, S_MHAT,
-                     S_SAT, S_DDE0, S_STARTED, S_T0, S_T0XY, S_Z0, FREEZE_ALL, FREEZE_CHANNEL,
+                     S_SAT, S_DDE0, S_STARTED, S_FLAG, S_ID_F, S_ID_M, S_ID_T, S_ID_V, S_T0, S_T0XY, S_Z0, FREEZE_ALL, FREEZE_CHANNEL,
                      SW_CODES, SW_TANH)
 
 
@@ -103,15 +103,15 @@ def prefilter_offset(e0, de0, dde0, w, tau):
 
 
 @jitable_inline
-def channel(k, e, de, C, cs, law, switching, info):
-    """lam de + ki e + kp s + Gamma sw(s/eps) of channel ``k``; stores s and
-    Gamma in ``info``."""
-    lam, ki = C[C_LAM + k], C[C_KI + k]
+def channel(k, e, de, C, cs, law, switching, info, sc):
+    """lam de + ki e + kp s + Gamma sw(s/eps) of channel ``k``, with lam and kp
+    scaled by ``sc`` and ki by sc^2; stores s and Gamma in ``info``."""
+    lam, ki = sc * C[C_LAM + k], sc * sc * C[C_KI + k]
     s = lam * e + de + ki * cs[S_INT + k]
     gam = gain_in_force(law, s, C[C_K + k], C[C_BETA + k], cs[S_GAMMA + k], C[C_GMAX + k])
     info[I_S + k] = s
     info[I_GAMMA + k] = gam
-    return lam * de + ki * e + C[C_KP + k] * s + gam * switch(s / C[C_EPS + k], switching)
+    return lam * de + ki * e + sc * C[C_KP + k] * s + gam * switch(s / C[C_EPS + k], switching)
 
 
 @jitable
@@ -149,7 +149,18 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     if C[C_LIFT] > 0.0 and cs[S_AIR] == 0.0:
         if obs[Z] - cs[S_Z0] > C[C_LIFT]:
             cs[S_AIR] = 1.0
+            if C[C_LIFT_MASS] > 0.0 and cs[S_ID_T] > 0.0:
+                # momentum over the climb from a third of the lift height
+                # (clear of the ground) to the lift height: m (dv + g dt) = int F dt
+                dv_g = obs[DZ] - cs[S_ID_V] + C[A_G] * (t - cs[S_ID_T])
+                if dv_g > 0.0 and cs[S_ID_F] > 0.0:
+                    cs[S_MHAT] = min(max(cs[S_ID_F] / dv_g, C[C_M_LO]), C[C_M_HI])
+                    cs[S_ID_M] = cs[S_MHAT]
         else:
+            if C[C_LIFT_MASS] > 0.0 and obs[Z] - cs[S_Z0] > C[C_LIFT] / 3.0:
+                if cs[S_ID_T] == 0.0:
+                    cs[S_ID_T], cs[S_ID_V], cs[S_ID_F] = t, obs[DZ], 0.0
+                cs[S_ID_F] += dtc * cs[S_FLAG]
             hold_initial_error(cs, 0, xr, dxr, ddxr, obs[X], obs[DX])
             hold_initial_error(cs, 1, yr, dyr, ddyr, obs[Y], obs[DY])
             cs[S_T0XY] = t
@@ -170,11 +181,18 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     Ixx, Iyy, Izz, Im = C[A_IXX], C[A_IYY], C[A_IZZ], C[A_IM]
     phi, theta, psi = obs[PHI], obs[THETA], obs[PSI]
     dphi, dtheta, dpsi = obs[DPHI], obs[DTHETA], obs[DPSI]
+    # attitude (and horizontal) bandwidth scaled with the thrust the mass estimate implies:
+    # the torque authority near hover is proportional to it (sc = 1: off)
+    sc = 1.0
+    if C[C_MSCALE] > 0.0:
+        m_s = cs[S_ID_M] if cs[S_ID_M] > 0.0 else m_hat
+        sc = math.sqrt(min(1.0, max(C[C_MSCALE], m_s / (C[A_M] * C[C_MKNEE]))))
+    sxy = sc if C[C_MSCALE_XY] > 0.0 else 1.0
     # outer loop: desired accelerations
     e_x, e_y, e_z = xr - obs[X], yr - obs[Y], zr - obs[Z]
-    ax = ddxr + channel(CH_X, e_x, dxr - obs[DX], C, cs, law, switching, info)
-    ay = ddyr + channel(CH_Y, e_y, dyr - obs[DY], C, cs, law, switching, info)
-    az = ddzr + channel(CH_Z, e_z, dzr - obs[DZ], C, cs, law, switching, info)
+    ax = ddxr + channel(CH_X, e_x, dxr - obs[DX], C, cs, law, switching, info, sxy)
+    ay = ddyr + channel(CH_Y, e_y, dyr - obs[DY], C, cs, law, switching, info, sxy)
+    az = ddzr + channel(CH_Z, e_z, dzr - obs[DZ], C, cs, law, switching, info, 1.0)
     if C[C_LIFT] > 0.0 and cs[S_AIR] == 0.0:   # on the ground: stay level
         ax, ay = 0.0, 0.0
     # rotors cannot pull down: with thrust_tilt the vertical demand is bounded
@@ -225,7 +243,7 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
         cs[S_FILT], cs[S_FILT + 1] = phi_d, 0.0
         cs[S_FILT + 2], cs[S_FILT + 3] = theta_d, 0.0
         cs[S_STARTED] = 1.0
-    wn, zeta = C[C_FILT_WN], C[C_FILT_ZETA]
+    wn, zeta = sc * C[C_FILT_WN], C[C_FILT_ZETA]
     phr, dphr = cs[S_FILT], cs[S_FILT + 1]
     thr, dthr = cs[S_FILT + 2], cs[S_FILT + 3]
     ddphr = wn * wn * (phi_d - phr) - 2.0 * zeta * wn * dphr
@@ -235,10 +253,10 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     f_theta = (Izz - Ixx) / Iyy * dphi * dpsi - Im / Iyy * dphi * Om
     f_psi = (Ixx - Iyy) / Izz * dphi * dtheta
     e_phi, e_theta, e_psi = phr - phi, thr - theta, psr - psi
-    U2 = Ixx * (ddphr - f_phi + channel(CH_PHI, e_phi, dphr - dphi, C, cs, law, switching, info))
+    U2 = Ixx * (ddphr - f_phi + channel(CH_PHI, e_phi, dphr - dphi, C, cs, law, switching, info, sc))
     U3 = Iyy * (ddthr - f_theta + channel(CH_THETA, e_theta, dthr - dtheta, C, cs, law,
-                                          switching, info))
-    U4 = Izz * (ddpsr - f_psi + channel(CH_PSI, e_psi, dpsr - dpsi, C, cs, law, switching, info))
+                                          switching, info, sc))
+    U4 = Izz * (ddpsr - f_psi + channel(CH_PSI, e_psi, dpsr - dpsi, C, cs, law, switching, info, sc))
     # torque cap: the torques a thrust of U1 leaves room for without the
     # allocation raising the collective (a light vehicle, or a descent, would
     # otherwise be pushed up by its own attitude demands)
@@ -255,6 +273,9 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
         U3 = min(max(U3, -lim_rp), lim_rp)
         U4 = min(max(U4, -lim_y), lim_y)
     u[0], u[1], u[2], u[3] = U1, U2, U3, U4
+    # the thrust as the motors deliver it (first-order lag, the controller's tau)
+    tau_m = C[A_TAU]
+    cs[S_FLAG] = U1 if tau_m <= 0.0 else cs[S_FLAG] + dtc * (U1 - cs[S_FLAG]) / max(tau_m, dtc)
     info[I_PHI_REF], info[I_PHI_REF + 1] = phr, dphr
     info[I_PHI_REF + 2], info[I_PHI_REF + 3] = thr, dthr
     info[I_AX], info[I_AY] = ax, ay
@@ -296,7 +317,8 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     # lower one (a light vehicle whose torques keep the collective up) its
     # decrease is the needed correction, and the projection bounds it
     if C[C_GAMMA_M] > 0.0 and not (coll > 0.0 and info[I_S + CH_Z] * (g + az) > 0.0):
-        m_new = m_hat + dtc * C[C_GAMMA_M] * info[I_S + CH_Z] * (g + az)
+        rate = C[C_GAMMA_M] * (m_hat / C[A_M] if C[C_MREL] > 0.0 else 1.0)
+        m_new = m_hat + dtc * rate * info[I_S + CH_Z] * (g + az)
         cs[S_MHAT] = min(max(m_new, C[C_M_LO]), C[C_M_HI])
 
 
@@ -380,6 +402,17 @@ class ControllerConfig(BaseModel):
     torque_cap: float = Field(0.0, ge=0, allow_inf_nan=False,
                               description="cap the torques at this multiple of what U1 "
                                           "allows without raising the collective, 0 = off")
+    mass_scaled_attitude: float = Field(
+        0.0, ge=0, le=1, allow_inf_nan=False,
+        description="scale the attitude loop's lam, kp and filter rate by sqrt(m_hat/m), ki "
+                    "by m_hat/m, that ratio floored at this value; 0 = off")
+    liftoff_mass: bool = Field(False, description="with lift_height: set the mass estimate "
+                                                  "from the climb to that height")
+    relative_mass_rate: bool = Field(False, description="mass adaptation rate proportional "
+                                                        "to m_hat (adapts log m_hat)")
+    mass_scale_knee: float = Field(1.0, gt=0, le=1, allow_inf_nan=False,
+                                   description="m_hat/m below which the mass scaling acts")
+    mass_scaled_xy: bool = Field(False, description="scale the x/y loop as the attitude loop")
     antiwindup: str = Field("all", description="all | channel: with freeze_on_saturation, "
                                                "freeze everything on the kernel's flag or "
                                                "only the channels whose demand cannot be met")
@@ -425,6 +458,11 @@ class ControllerConfig(BaseModel):
         C[C_PREFILTER] = self.prefilter
         C[C_LIFT] = self.lift_height
         C[C_TCAP] = self.torque_cap
+        C[C_MSCALE] = self.mass_scaled_attitude
+        C[C_MKNEE] = self.mass_scale_knee
+        C[C_MSCALE_XY] = float(self.mass_scaled_xy)
+        C[C_MREL] = float(self.relative_mass_rate)
+        C[C_LIFT_MASS] = float(self.liftoff_mass)
         return C
 
 

@@ -47,7 +47,12 @@ C_SEED = C_DELAY + 1          # noise seed
 C_PREFILTER = C_SEED + 1      # initial-error prefilter rate [rad/s], 0 = off
 C_LIFT = C_PREFILTER + 1      # hold the horizontal loop until z - z0 exceeds this [m], 0 = off
 C_TCAP = C_LIFT + 1           # torque cap: |U2|,|U3| <= tcap L U1/2, |U4| <= tcap d U1/(2b); 0 = off
-N_C = C_TCAP + 1
+C_MSCALE = C_TCAP + 1         # attitude loop scaled with m_hat / m (floor; 0 = off)
+C_MSCALE_XY = C_MSCALE + 1    # 1: scale the x/y loop likewise
+C_MREL = C_MSCALE_XY + 1      # 1: mass adaptation rate proportional to m_hat
+C_LIFT_MASS = C_MREL + 1      # 1: identify the mass at lift-off from the climb
+C_MKNEE = C_LIFT_MASS + 1     # m_hat / m below which the scaling starts
+N_C = C_MKNEE + 1
 
 # anti-windup modes (C_FREEZE)
 FREEZE_OFF, FREEZE_ALL, FREEZE_CHANNEL = 0.0, 1.0, 2.0
@@ -67,7 +72,12 @@ S_AIR = 29                     # 1 once airborne (horizontal hold released)
 S_T0XY = 30                    # start time of the x/y prefilter (lift-off)
 S_Z0 = 31                      # initial altitude
 S_DDE0 = 32                    # initial reference accelerations of x, y, z, psi (prefilter)
-N_S = 36
+S_FLAG = 36                    # the thrust command through the motors' lag [N]
+S_ID_T = 37                    # lift-off identification: window start time (0: not started)
+S_ID_V = 38                    # vertical speed at the window start
+S_ID_F = 39                    # integral of the lagged thrust over the window [N s]
+S_ID_M = 40                    # the mass identified at lift-off (0: none)
+N_S = 41
 
 # info vector: sliding variables, gains in force, attitude references
 I_S = 0
