@@ -181,8 +181,9 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     Ixx, Iyy, Izz, Im = C[A_IXX], C[A_IYY], C[A_IZZ], C[A_IM]
     phi, theta, psi = obs[PHI], obs[THETA], obs[PSI]
     dphi, dtheta, dpsi = obs[DPHI], obs[DTHETA], obs[DPSI]
-    # attitude (and horizontal) bandwidth scaled with the thrust the mass estimate implies:
-    # the torque authority near hover is proportional to it (sc = 1: off)
+    # attitude (and x/y) loops scaled with the mass identified at lift-off
+    # (m_hat before): the torque authority near hover is proportional to the
+    # mass, the inertia is not (sc = 1: off; see docs/physical-asmc.md)
     sc = 1.0
     if C[C_MSCALE] > 0.0:
         m_s = cs[S_ID_M] if cs[S_ID_M] > 0.0 else m_hat
@@ -404,8 +405,9 @@ class ControllerConfig(BaseModel):
                                           "allows without raising the collective, 0 = off")
     mass_scaled_attitude: float = Field(
         0.0, ge=0, le=1, allow_inf_nan=False,
-        description="scale the attitude loop's lam, kp and filter rate by sqrt(m_hat/m), ki "
-                    "by m_hat/m, that ratio floored at this value; 0 = off")
+        description="scale the attitude loop's lam, kp and filter rate by sc, ki by sc^2, "
+                    "sc^2 = m_id/(knee m) (m_id: lift-off mass, else m_hat) floored at "
+                    "this value and capped at 1; 0 = off")
     liftoff_mass: bool = Field(False, description="with lift_height: set the mass estimate "
                                                   "from the climb to that height")
     relative_mass_rate: bool = Field(False, description="mass adaptation rate proportional "
