@@ -31,7 +31,7 @@ QUADSMC = quadsmc_script()
 PNG = b"\x89PNG\r\n\x1a\n"
 FLIGHTS = ["physical-nominal", "physical-mass@m0.1"]
 TINY = [*FLIGHTS, "--params", "lam.z,kp.xy,ki.att", "--bounds", "0.3x:3x", "--pop", "8",
-        "--gens", "3", "--set", "duration=1.0"]
+        "--gens", "3", "--set", "duration=2.0"]
 
 
 def _env(**extra) -> dict:
@@ -207,11 +207,11 @@ def test_run_takes_the_gains_file_and_reproduces_the_cost(tmp_path):
     summary = json.loads((tmp_path / "T" / "tune.json").read_text())
     # the tune's flights at its log rate: the same cost as the tune measured
     ok(quadsmc(tmp_path, "run", "physical-mass", "--gains", "T/best-gains.toml", "--set",
-               "duration=1.0", "--set", "log_dt=0.01", "--out", "R"))
+               "duration=2.0", "--set", "log_dt=0.01", "--out", "R"))
     m = json.loads((tmp_path / "R" / "m0.1" / "metrics.json").read_text())
     best = next(f for f in summary["flights"] if f["case"] == "m0.1")
     assert flight_cost_from_metrics(m)["cost"] == pytest.approx(best["best_cost"], rel=1e-9)
-    ok(quadsmc(tmp_path, "run", "physical-mass", "--set", "duration=1.0", "--set",
+    ok(quadsmc(tmp_path, "run", "physical-mass", "--set", "duration=2.0", "--set",
                "log_dt=0.01", "--out", "S"))
     m0 = json.loads((tmp_path / "S" / "m0.1" / "metrics.json").read_text())
     assert flight_cost_from_metrics(m0)["cost"] == pytest.approx(best["start_cost"], rel=1e-9)
