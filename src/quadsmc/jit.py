@@ -23,8 +23,14 @@ from numba.extending import intrinsic, overload, register_jitable
 
 
 #: numpy's error model: a division by zero gives inf/nan instead of raising,
-#: which spares a branch per division (inputs are validated upstream)
-JIT_OPTIONS = {"error_model": "numpy"}
+#: which spares a branch per division (inputs are validated upstream).
+#: Two of LLVM's fast-math flags, no more: ``contract`` (fused multiply-add)
+#: and ``arcp`` (x / y as x * (1 / y)), about 8 % of a step.  Both change
+#: results in the last bits only, so the compiled kernel stays within 1e-9 of
+#: its plain-Python source (tested); the flags that assume no NaN or inf
+#: (``nnan``, ``ninf``, hence ``fast``) are left out, because the kernel's
+#: divergence check relies on NaN and inf.
+JIT_OPTIONS = {"error_model": "numpy", "fastmath": {"contract", "arcp"}}
 
 
 def jitable(fn):

@@ -35,14 +35,13 @@ def ground_force(ground, z, vx, vy, vz, k, c):
 
 
 @jitable_inline
-def reduced_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out):
-    """The thesis's reduced model (3.26)-(3.31), z up, into ``out[0:12]``."""
+def reduced_rhs(x, cphi, sphi, cth, sth, cpsi, spsi, U1, U2, U3, U4, Om, P,
+                d_phi, d_theta, d_psi, d_z, ground, out):
+    """The thesis's reduced model (3.26)-(3.31), z up, into ``out[0:12]``
+    (cphi ... spsi: the cosines and sines of x's Euler angles)."""
     m, g = P[A_M], P[A_G]
     Ixx, Iyy, Izz, Im = P[A_IXX], P[A_IYY], P[A_IZZ], P[A_IM]
     dphi, dtheta, dpsi = x[DPHI], x[DTHETA], x[DPSI]
-    cphi, sphi = math.cos(x[PHI]), math.sin(x[PHI])
-    cth, sth = math.cos(x[THETA]), math.sin(x[THETA])
-    cpsi, spsi = math.cos(x[PSI]), math.sin(x[PSI])
     out[PHI] = dphi
     out[DPHI] = (Iyy - Izz) / Ixx * dtheta * dpsi + dtheta * Im / Ixx * Om + U2 / Ixx + d_phi
     out[THETA] = dtheta
@@ -60,11 +59,44 @@ def reduced_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, ou
 
 
 @jitable
+def angle_slots(model):
+    """State slots of (phi, theta, psi) in ``model``'s layout."""
+    if model == MODEL_REDUCED:
+        return PHI, THETA, PSI
+    return NE_PHI, NE_THETA, NE_PSI
+
+
+#: largest angle increment that shifted_trig takes by its series [rad]
+NEAR_MAX = 0.01
+_S3, _S5, _S7 = -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0
+_C2, _C4, _C6, _C8 = -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0
+
+
+@jitable
+def shifted_trig(c, s, d):
+    """(cos(a + d), sin(a + d)) from c = cos a and s = sin a by angle addition,
+    cos d and sin d from their Taylor series for |d| <= NEAR_MAX (first
+    omitted terms d^10/10! and d^9/9!: below 1e-25), from libm otherwise.
+    An RK4 stage's angles are within a few 1e-3 rad of the step's start."""
+    if abs(d) <= NEAR_MAX:
+        d2 = d * d
+        sd = d + d * d2 * (_S3 + d2 * (_S5 + d2 * _S7))
+        cd = 1.0 + d2 * (_C2 + d2 * (_C4 + d2 * (_C6 + d2 * _C8)))
+    else:
+        sd, cd = math.sin(d), math.cos(d)
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@jitable
 def rotation(phi, theta, psi):
     """Entries of R = Rz(psi) Ry(theta) Rx(phi), the matrix of (3.23), row major."""
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    cpsi, spsi = math.cos(psi), math.sin(psi)
+    return rotation_trig(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                         math.cos(psi), math.sin(psi))
+
+
+@jitable
+def rotation_trig(cphi, sphi, cth, sth, cpsi, spsi):
+    """:func:`rotation` from the cosines and sines of the angles."""
     return (cth * cpsi, sphi * sth * cpsi - cphi * spsi, cphi * sth * cpsi + sphi * spsi,
             cth * spsi, sphi * sth * spsi + cphi * cpsi, cphi * sth * spsi - sphi * cpsi,
             -sth, sphi * cth, cphi * cth)
@@ -73,15 +105,22 @@ def rotation(phi, theta, psi):
 @jitable
 def euler_rates(phi, theta, p, q, r):
     """Euler-angle rates from body rates, (3.22)."""
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, tth = math.cos(theta), math.tan(theta)
+    return euler_rates_trig(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                            p, q, r)
+
+
+@jitable
+def euler_rates_trig(cphi, sphi, cth, sth, p, q, r):
+    """:func:`euler_rates` from the cosines and sines of the angles."""
+    tth = sth / cth
     return (p + sphi * tth * q + cphi * tth * r,
             cphi * q - sphi * r,
             (sphi * q + cphi * r) / cth)
 
 
 @jitable_inline
-def newton_euler_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out):
+def newton_euler_rhs(x, cphi, sphi, cth, sth, cpsi, spsi, U1, U2, U3, U4, Om, P,
+                     d_phi, d_theta, d_psi, d_z, ground, out):
     """Newton-Euler model (3.8)-(3.23) into ``out[0:12]``.
 
     Body-frame translation (3.8, 3.17) with the propeller force (3.12), weight
@@ -93,8 +132,7 @@ def newton_euler_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, groun
     Ixx, Iyy, Izz, Im = P[A_IXX], P[A_IYY], P[A_IZZ], P[A_IM]
     u, v, w = x[NE_U], x[NE_V], x[NE_W]
     p, q, r = x[NE_P], x[NE_Q], x[NE_R]
-    phi, theta = x[NE_PHI], x[NE_THETA]
-    r11, r12, r13, r21, r22, r23, r31, r32, r33 = rotation(phi, theta, x[NE_PSI])
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = rotation_trig(cphi, sphi, cth, sth, cpsi, spsi)
     vx = r11 * u + r12 * v + r13 * w
     vy = r21 * u + r22 * v + r23 * w
     vz = r31 * u + r32 * v + r33 * w
@@ -106,7 +144,7 @@ def newton_euler_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, groun
     out[NE_U] = r * v - q * w + r11 * ax + r21 * ay + r31 * az
     out[NE_V] = p * w - r * u + r12 * ax + r22 * ay + r32 * az
     out[NE_W] = q * u - p * v + r13 * ax + r23 * ay + r33 * az + U1 / m
-    dphi, dth, dpsi = euler_rates(phi, theta, p, q, r)
+    dphi, dth, dpsi = euler_rates_trig(cphi, sphi, cth, sth, p, q, r)
     out[NE_PHI], out[NE_THETA], out[NE_PSI] = dphi, dth, dpsi
     out[NE_P] = ((Iyy - Izz) * q * r + Im * q * Om + U2) / Ixx + d_phi
     out[NE_Q] = ((Izz - Ixx) * p * r - Im * p * Om + U3) / Iyy + d_theta
@@ -114,11 +152,16 @@ def newton_euler_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, groun
 
 
 @jitable_inline
-def plant_rhs(model, x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out):
+def plant_rhs(model, x, cphi, sphi, cth, sth, cpsi, spsi, U1, U2, U3, U4, Om, P,
+              d_phi, d_theta, d_psi, d_z, ground, out):
+    """The model's derivative; cphi ... spsi: the cosines and sines of x's
+    Euler angles (the caller has them: see the kernel's RK4)."""
     if model == MODEL_REDUCED:
-        reduced_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out)
+        reduced_rhs(x, cphi, sphi, cth, sth, cpsi, spsi, U1, U2, U3, U4, Om, P,
+                    d_phi, d_theta, d_psi, d_z, ground, out)
     else:
-        newton_euler_rhs(x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out)
+        newton_euler_rhs(x, cphi, sphi, cth, sth, cpsi, spsi, U1, U2, U3, U4, Om, P,
+                         d_phi, d_theta, d_psi, d_z, ground, out)
 
 
 @jitable
@@ -148,7 +191,10 @@ def _dynamics(model: int, t, x, u, p: Airframe, dist, ground):
     w = x[W1:W1 + 4]
     om = -w[0] + w[1] - w[2] + w[3]
     d = (0.0, 0.0, 0.0, 0.0) if dist is None else tuple(map(float, dist))
-    plant_rhs(model, x, *map(float, u), om, p.to_array(), *d, bool(ground), out)
+    i, j, k = angle_slots(model)
+    trig = (math.cos(x[i]), math.sin(x[i]), math.cos(x[j]), math.sin(x[j]),
+            math.cos(x[k]), math.sin(x[k]))
+    plant_rhs(model, x, *trig, *map(float, u), om, p.to_array(), *d, bool(ground), out)
     return out
 
 

@@ -2,7 +2,9 @@
 
 One source for every run: a single flight is a batch of one, and
 ``simulate_batch.py_func`` is the plain-Python reference of the same
-arithmetic (every helper is ``register_jitable``).
+arithmetic (every helper is ``register_jitable``); the two agree to 1e-9, the
+compiled one differing in the last bits where it fuses multiply-adds and
+multiplies by reciprocals (``jit.JIT_OPTIONS``).
 
 Time stepping: fixed-step classical RK4 on the plant; the controller runs every
 ``ctrl_every`` plant steps and its output is held (zero-order hold); the
@@ -19,8 +21,8 @@ from ..control.asmc import control_update
 from ..control.layout import (ALLOC_AIRMODE, ALLOC_PRIORITY, I_AX, I_AY, I_GAMMA, I_MHAT, I_PHI_REF, I_S,
                               MAX_DELAY, N_INFO, N_S, S_SAT)
 from ..disturbance import dist_eval
-from ..jit import borrow, jitable, jitable_inline, njit, prange
-from ..model.dynamics import observe_into, plant_rhs
+from ..jit import JIT_OPTIONS, borrow, jitable, jitable_inline, njit, prange
+from ..model.dynamics import angle_slots, observe_into, plant_rhs, shifted_trig
 from ..model.rotors import clamped_speed, mix, unmix_squared
 from ..params import A_B, A_D, A_L, A_TAU, A_WMAX
 from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
@@ -53,30 +55,44 @@ def motor_rate(act, cmd, w, tau):
 # defined differently in two branches): numba's IR inliner mishandles those.
 
 @jitable_inline
-def actuator_rhs(model, act, x, cmd, P, t, D, ground, out):
+def actuator_rhs(model, act, x, cphi, sphi, cth, sth, cpsi, spsi, cmd, P, t, D, ground, out):
     """Plant derivative with the actuator: ideal (U applied as commanded) or
-    rotors (U from the rotor speeds; first-order motor lag towards ``cmd``)."""
+    rotors (U from the rotor speeds; first-order motor lag towards ``cmd``);
+    cphi ... spsi: the cosines and sines of x's Euler angles."""
     d_phi, d_theta, d_psi, d_z = dist_eval(D, t)
     U1, U2, U3, U4, Om = applied_inputs(act, x[W1], x[W1 + 1], x[W1 + 2], x[W1 + 3],
                                         cmd[0], cmd[1], cmd[2], cmd[3], P[A_B], P[A_D], P[A_L])
     tau = P[A_TAU]
     for i in range(4):
         out[W1 + i] = motor_rate(act, cmd[i], x[W1 + i], tau)
-    plant_rhs(model, x, U1, U2, U3, U4, Om, P, d_phi, d_theta, d_psi, d_z, ground, out)
+    plant_rhs(model, x, cphi, sphi, cth, sth, cpsi, spsi, U1, U2, U3, U4, Om, P,
+              d_phi, d_theta, d_psi, d_z, ground, out)
 
 
 @jitable_inline
 def rk4_step(model, act, x, cmd, P, t, dt, D, ground, k1, k2, k3, k4, xt):
     """One classical RK4 step of ``x`` in place (the four stages in one loop,
-    so the inlined right-hand side appears once in the compiled code)."""
+    so the inlined right-hand side appears once in the compiled code).
+
+    The Euler angles' cosines and sines come from libm once per step; each
+    stage's follow from them by angle addition (``shifted_trig``; the first
+    stage's increment is zero, which leaves them exact)."""
     n = x.shape[0]
     for i in range(n):
         xt[i] = x[i]
+    ia, ib, ic = angle_slots(model)
+    ca, sa = math.cos(x[ia]), math.sin(x[ia])
+    cb, sb = math.cos(x[ib]), math.sin(x[ib])
+    cc, sc = math.cos(x[ic]), math.sin(x[ic])
     ks = (k1, k2, k3, k4)
     c = (0.0, 0.5, 0.5, 1.0, 1.0)      # stage times; c[stage + 1]: next stage's step
     for stage in range(4):
         k = ks[stage]
-        actuator_rhs(model, act, xt, cmd, P, t + c[stage] * dt, D, ground, k)
+        c1, s1 = shifted_trig(ca, sa, xt[ia] - x[ia])
+        c2, s2 = shifted_trig(cb, sb, xt[ib] - x[ib])
+        c3, s3 = shifted_trig(cc, sc, xt[ic] - x[ic])
+        actuator_rhs(model, act, xt, c1, s1, c2, s2, c3, s3, cmd, P, t + c[stage] * dt, D,
+                     ground, k)
         h = c[stage + 1] * dt
         for i in range(n):
             xt[i] = x[i] + h * k[i]
@@ -232,7 +248,7 @@ W_K = W_CMD + 4                  # k1..k4 and the stage state, NX each
 N_WORK = W_K + 5 * NX
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, **JIT_OPTIONS)
 def simulate_batch(x0, P, C, R, D, cfg, env, dt, n_steps, ctrl_every, log_every,
                    log, status, n_valid):
     """Simulate ``x0.shape[0]`` vehicles for ``n_steps`` RK4 steps of ``dt``.
