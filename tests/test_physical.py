@@ -92,6 +92,11 @@ def test_every_mass_converges():
     """All eight plant masses, 0.1-7 kg, the controller told 0.5 kg."""
     rs = _run("physical-mass", "duration=8")
     assert len(rs) == 8
+    _assert_converged(rs)
+
+
+def _assert_converged(rs):
+    """Every flight finished and within 0.05 m in x, y, z after 6 s."""
     for r in rs:
         assert r.status == "finished", r.case
         m = r.data.t.to_numpy() >= 6.0
@@ -126,11 +131,7 @@ def test_light_masses_between_the_cases(tmp_path):
     f.write_text(head + cases)
     rs = simulate(load(str(f), sets=["duration=8"]))
     assert [r.case for r in rs] == [f"m{m}" for m in masses]
-    for r in rs:
-        assert r.status == "finished", r.case
-        m = r.data.t.to_numpy() >= 6.0
-        for c in ("x", "y", "z"):
-            assert _err(r.data, c)[m].max() <= 0.05, (r.case, c)
+    _assert_converged(rs)
 
 
 def test_chattering_against_smc():
