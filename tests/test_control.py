@@ -320,3 +320,9 @@ def test_mass_scaled_attitude_surface(ratio):
         s_phi[on] = info[I_S + CH_PHI]
     assert s_phi[False] == pytest.approx(gains().vector("lam")[CH_PHI] * 0.05, rel=1e-12)
     assert s_phi[True] == pytest.approx(math.sqrt(sc2) * s_phi[False], rel=1e-12)
+
+
+def test_liftoff_mass_needs_a_lift_height():
+    with pytest.raises(ValueError, match="lift_height"):
+        ControllerConfig(name="asmc-physical", liftoff_mass=True)
+    ControllerConfig(name="asmc-physical", liftoff_mass=True, lift_height=0.03)

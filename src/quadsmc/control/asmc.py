@@ -40,7 +40,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..jit import jitable, jitable_inline
 from ..model.rotors import mix
@@ -418,6 +418,12 @@ class ControllerConfig(BaseModel):
     antiwindup: str = Field("all", description="all | channel: with freeze_on_saturation, "
                                                "freeze everything on the kernel's flag or "
                                                "only the channels whose demand cannot be met")
+
+    @model_validator(mode="after")
+    def _liftoff_needs_a_lift_height(self):
+        if self.liftoff_mass and self.lift_height <= 0.0:
+            raise ValueError("liftoff_mass needs lift_height > 0 (the climb it measures)")
+        return self
 
     def resolved_switching(self) -> str:
         return self.switching or ("sign" if self.name == "smc" else "tanh")
