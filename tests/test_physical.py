@@ -109,7 +109,8 @@ def test_lift_off_identifies_the_mass():
     within 10 % of the plant's, for every mass, a few control periods after
     lift-off (from 0.5 kg; without the identification it stays near 0.5)."""
     for on in (True, False):
-        for r in _run("physical-mass", "duration=0.6", f"controller.liftoff_mass={str(on).lower()}"):
+        flag = f"controller.liftoff_mass={str(on).lower()}"
+        for r in _run("physical-mass", "duration=0.6", flag):
             d = r.data
             z, m_hat = d.z.to_numpy(), d.m_hat.to_numpy()
             j = int(np.argmax(z - z[0] > 0.03)) + 3         # the lift height is 3 cm

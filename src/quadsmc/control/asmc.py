@@ -31,8 +31,11 @@ second-order command filter whose states are controller state.
 Physical-flight options (all off in the thesis's controller), see
 docs/physical-asmc.md: mass (thrust-gain) adaptation m_hat' = gamma_m s_z
 (g + a_z) with projection, which makes V = s_z^2/2 + (m_hat - m)^2/(2 gamma_m m)
-non-increasing; a thrust-limited tilt; freezing of Gamma, the integrals and
-m_hat while the actuators saturate (anti-windup).
+non-increasing (or its rate proportional to m_hat, log m_hat adapting); the
+mass identified at lift-off from the climb's momentum; attitude and x/y loops
+slowed with that mass, whose hover thrust sets the torque authority; a
+thrust-limited tilt; freezing of Gamma, the integrals and m_hat while the
+actuators saturate (anti-windup).
 """
 
 from __future__ import annotations
@@ -49,14 +52,15 @@ from ..params import (A_B, A_G, A_IM, A_IXX, A_IYY, A_IZZ, A_L, A_D, A_M, A_TAU,
 from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
 from ..state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, DPHI, DPSI,
                      DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z)
-from .layout import (ALLOC_CODES, C_BETA, C_DEAD, C_DELAY, C_EPS, C_FILT_WN,
-                     C_FILT_ZETA, C_FREEZE, C_GAMMA0, C_GAMMA_M, C_GMAX, C_K, C_KI,
-                     C_KP, C_LIFT_MASS, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_LAM, C_LIFT, C_TCAP, C_M_HI, C_M_LO, C_NOISE, C_PREFILTER, C_SEED, C_SIGMA,
-                     C_THRUST_TILT, C_TILT_MAX, C_W_OPEN, CTRL_CODES, CTRL_OPENLOOP,
-                     I_AX, I_AY, I_GAMMA, I_MHAT, I_PHI_REF, I_S, LAW_CODES,
-                     LAW_FIXED, LAW_INTEGRAL, LAW_PROPORTIONAL, MAX_DELAY, N_C,
-                     N_INFO, N_S, S_AIR, S_DE0, S_E0, S_FILT, S_GAMMA, S_INT, S_MHAT,
-                     S_SAT, S_DDE0, S_STARTED, S_FLAG, S_ID_F, S_ID_M, S_ID_T, S_ID_V, S_T0, S_T0XY, S_Z0, FREEZE_ALL, FREEZE_CHANNEL,
+from .layout import (ALLOC_CODES, C_BETA, C_DEAD, C_DELAY, C_EPS, C_FILT_WN, C_FILT_ZETA,
+                     C_FREEZE, C_GAMMA0, C_GAMMA_M, C_GMAX, C_K, C_KI, C_KP, C_LAM, C_LIFT,
+                     C_LIFT_MASS, C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY,
+                     C_NOISE, C_PREFILTER, C_SEED, C_SIGMA, C_TCAP, C_THRUST_TILT,
+                     C_TILT_MAX, C_W_OPEN, CTRL_CODES, CTRL_OPENLOOP, FREEZE_ALL,
+                     FREEZE_CHANNEL, I_AX, I_AY, I_GAMMA, I_MHAT, I_PHI_REF, I_S, LAW_CODES,
+                     LAW_FIXED, LAW_INTEGRAL, LAW_PROPORTIONAL, MAX_DELAY, N_C, N_INFO, N_S,
+                     S_AIR, S_DDE0, S_DE0, S_E0, S_FILT, S_FLAG, S_GAMMA, S_ID_F, S_ID_M,
+                     S_ID_T, S_ID_V, S_INT, S_MHAT, S_SAT, S_STARTED, S_T0, S_T0XY, S_Z0,
                      SW_CODES, SW_TANH)
 
 
@@ -254,10 +258,12 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
     f_theta = (Izz - Ixx) / Iyy * dphi * dpsi - Im / Iyy * dphi * Om
     f_psi = (Ixx - Iyy) / Izz * dphi * dtheta
     e_phi, e_theta, e_psi = phr - phi, thr - theta, psr - psi
-    U2 = Ixx * (ddphr - f_phi + channel(CH_PHI, e_phi, dphr - dphi, C, cs, law, switching, info, sc))
+    U2 = Ixx * (ddphr - f_phi + channel(CH_PHI, e_phi, dphr - dphi, C, cs, law, switching,
+                                        info, sc))
     U3 = Iyy * (ddthr - f_theta + channel(CH_THETA, e_theta, dthr - dtheta, C, cs, law,
                                           switching, info, sc))
-    U4 = Izz * (ddpsr - f_psi + channel(CH_PSI, e_psi, dpsr - dpsi, C, cs, law, switching, info, sc))
+    U4 = Izz * (ddpsr - f_psi + channel(CH_PSI, e_psi, dpsr - dpsi, C, cs, law, switching,
+                                        info, sc))
     # torque cap: the torques a thrust of U1 leaves room for without the
     # allocation raising the collective (a light vehicle, or a descent, would
     # otherwise be pushed up by its own attitude demands)
