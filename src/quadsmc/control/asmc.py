@@ -280,9 +280,11 @@ def smc_update(t, dtc, obs, Om, R, C, law, switching, cs, u):
         U3 = min(max(U3, -lim_rp), lim_rp)
         U4 = min(max(U4, -lim_y), lim_y)
     u[0], u[1], u[2], u[3] = U1, U2, U3, U4
-    # the thrust as the motors deliver it (first-order lag, the controller's tau)
-    tau_m = C[A_TAU]
-    cs[S_FLAG] = U1 if tau_m <= 0.0 else cs[S_FLAG] + dtc * (U1 - cs[S_FLAG]) / max(tau_m, dtc)
+    if C[C_LIFT_MASS] > 0.0 and cs[S_AIR] == 0.0:
+        # for the lift-off identification: the thrust as the motors deliver
+        # it (first-order lag, the controller's tau)
+        tau_m = C[A_TAU]
+        cs[S_FLAG] = U1 if tau_m <= 0.0 else cs[S_FLAG] + dtc * (U1 - cs[S_FLAG]) / max(tau_m, dtc)
     info[I_PHI_REF], info[I_PHI_REF + 1] = phr, dphr
     info[I_PHI_REF + 2], info[I_PHI_REF + 3] = thr, dthr
     info[I_AX], info[I_AY] = ax, ay

@@ -47,11 +47,11 @@ C_SEED = C_DELAY + 1          # noise seed
 C_PREFILTER = C_SEED + 1      # initial-error prefilter rate [rad/s], 0 = off
 C_LIFT = C_PREFILTER + 1      # hold the horizontal loop until z - z0 exceeds this [m], 0 = off
 C_TCAP = C_LIFT + 1           # torque cap: |U2|,|U3| <= tcap L U1/2, |U4| <= tcap d U1/(2b); 0 = off
-C_MSCALE = C_TCAP + 1         # attitude loop scaled with m_hat / m (floor; 0 = off)
+C_MSCALE = C_TCAP + 1         # attitude loop scaled with the lift-off mass (floor; 0 = off)
 C_MSCALE_XY = C_MSCALE + 1    # 1: scale the x/y loop likewise
 C_MREL = C_MSCALE_XY + 1      # 1: mass adaptation rate proportional to m_hat
 C_LIFT_MASS = C_MREL + 1      # 1: identify the mass at lift-off from the climb
-C_MKNEE = C_LIFT_MASS + 1     # m_hat / m below which the scaling starts
+C_MKNEE = C_LIFT_MASS + 1     # mass ratio below which the scaling starts
 N_C = C_MKNEE + 1
 
 # anti-windup modes (C_FREEZE)

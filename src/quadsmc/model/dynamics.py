@@ -76,7 +76,7 @@ _C2, _C4, _C6, _C8 = -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0
 def shifted_trig(c, s, d):
     """(cos(a + d), sin(a + d)) from c = cos a and s = sin a by angle addition,
     cos d and sin d from their Taylor series for |d| <= NEAR_MAX (first
-    omitted terms d^10/10! and d^9/9!: below 1e-25), from libm otherwise.
+    omitted terms d^10/10! and d^9/9!: below 3e-24), from libm otherwise.
     An RK4 stage's angles are within a few 1e-3 rad of the step's start."""
     if abs(d) <= NEAR_MAX:
         d2 = d * d
@@ -172,9 +172,11 @@ def observe_into(model, x, obs):
             obs[i] = x[i]
         return
     phi, theta, psi = x[NE_PHI], x[NE_THETA], x[NE_PSI]
-    r11, r12, r13, r21, r22, r23, r31, r32, r33 = rotation(phi, theta, psi)
+    cphi, sphi, cth, sth = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = rotation_trig(
+        cphi, sphi, cth, sth, math.cos(psi), math.sin(psi))
     u, v, w = x[NE_U], x[NE_V], x[NE_W]
-    dphi, dth, dpsi = euler_rates(phi, theta, x[NE_P], x[NE_Q], x[NE_R])
+    dphi, dth, dpsi = euler_rates_trig(cphi, sphi, cth, sth, x[NE_P], x[NE_Q], x[NE_R])
     obs[PHI], obs[DPHI] = phi, dphi
     obs[THETA], obs[DTHETA] = theta, dth
     obs[PSI], obs[DPSI] = psi, dpsi

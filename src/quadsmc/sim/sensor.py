@@ -37,12 +37,16 @@ def sense(obs, C, cs, buf, k_ctrl, meas):
     """``meas`` = obs delayed by C[C_DELAY] control periods, plus noise of std
     C[C_NOISE:+4] (angle, rate, position, velocity) on the thesis-order slots."""
     delay = int(C[C_DELAY])
-    slot = k_ctrl % MAX_DELAY
-    for i in range(12):
-        buf[slot, i] = obs[i]
-    src = (k_ctrl - delay if k_ctrl >= delay else 0) % MAX_DELAY
-    for i in range(12):
-        meas[i] = buf[src, i]
+    if delay == 0:
+        for i in range(12):
+            meas[i] = obs[i]
+    else:
+        slot = k_ctrl % MAX_DELAY
+        for i in range(12):
+            buf[slot, i] = obs[i]
+        src = (k_ctrl - delay if k_ctrl >= delay else 0) % MAX_DELAY
+        for i in range(12):
+            meas[i] = buf[src, i]
     if C[C_NOISE] + C[C_NOISE + 1] + C[C_NOISE + 2] + C[C_NOISE + 3] <= 0.0:
         return
     state = cs[S_RNG]
