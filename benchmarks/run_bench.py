@@ -437,7 +437,7 @@ def targets(res: dict) -> list[dict]:
 
 def run(out: Path, cfg: Config = Config(), progress=_say) -> dict:
     """Run everything in ``cfg``, write ``out/bench.json``, return its content."""
-    from quadsmc.io import write_json
+    from quadsmc.io import atomic_file, write_json
     say = progress or (lambda m: None)
     t_start = time.perf_counter()
     out = Path(out)
@@ -463,9 +463,8 @@ def run(out: Path, cfg: Config = Config(), progress=_say) -> dict:
     res["machine"]["loadavg_after"] = _loadavg()
     res["total_s"] = time.perf_counter() - t_start
     out.mkdir(parents=True, exist_ok=True)
-    tmp_file = out / ".bench.json.tmp"
-    write_json(tmp_file, res)
-    os.replace(tmp_file, out / "bench.json")
+    with atomic_file(out / "bench.json") as tmp_file:
+        write_json(tmp_file, res)
     return res
 
 

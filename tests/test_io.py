@@ -29,3 +29,29 @@ def test_write_csv_matches_pandas(tmp_path):
         df.to_csv(want, index=False, float_format="%.9g")
         write_csv(got, df)
         assert got.read_bytes() == want.read_bytes()
+
+
+def test_atomic_file_replaces_whole_or_not_at_all(tmp_path):
+    from quadsmc.errors import QuadsmcError
+    from quadsmc.io import atomic_file, on_out
+    f = tmp_path / "a.json"
+    f.write_text("old")
+    try:
+        with atomic_file(f) as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("stop")
+    except RuntimeError:
+        pass
+    assert f.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["a.json"]     # no temporary left
+    with atomic_file(f) as tmp:
+        tmp.write_text("new")
+    assert f.read_text() == "new"
+    assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
+    # an OS error on the output folder: one line naming the folder
+    try:
+        on_out(tmp_path, (tmp_path / "no" / "such").read_text)
+    except QuadsmcError as err:
+        assert str(err).startswith(f"output folder '{tmp_path}':") and "\n" not in str(err)
+    else:
+        raise AssertionError("no error")

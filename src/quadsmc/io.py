@@ -97,15 +97,35 @@ def atomic_dir(out: Path):
             old.unlink(missing_ok=True)
 
 
-def save_png(fig, path: Path) -> None:
-    """Save a matplotlib figure as ``path`` atomically (temp file, then
-    rename) and close it."""
-    import matplotlib.pyplot as plt
+@contextmanager
+def atomic_file(path: Path):
+    """Yield a temporary sibling of ``path`` to write; on success it is synced
+    to disk and renamed to ``path``, on failure removed (``path`` untouched)."""
     path = Path(path)
     tmp = path.parent / f".tmp-{uuid.uuid4().hex[:8]}-{path.name}"
     try:
-        fig.savefig(tmp, format="png")
+        yield tmp
+        with open(tmp, "rb") as f:
+            os.fsync(f.fileno())
         os.replace(tmp, path)
     finally:
-        plt.close(fig)
         tmp.unlink(missing_ok=True)
+
+
+def on_out(out: Path, fn, *args):
+    """``fn(*args)``, an OS error on the output folder ``out`` as one line."""
+    try:
+        return fn(*args)
+    except OSError as err:
+        raise QuadsmcError(f"output folder '{out}': {err.strerror or err}"
+                           f"{' (' + str(err.filename) + ')' if err.filename else ''}") from None
+
+
+def save_png(fig, path: Path) -> None:
+    """Save a matplotlib figure as ``path`` atomically and close it."""
+    import matplotlib.pyplot as plt
+    try:
+        with atomic_file(path) as tmp:
+            fig.savefig(tmp, format="png")
+    finally:
+        plt.close(fig)

@@ -8,7 +8,7 @@ import tomllib
 from pathlib import Path
 
 from .errors import QuadsmcError
-from .io import atomic_dir, refuse_cwd, write_csv, write_json
+from .io import atomic_dir, on_out, refuse_cwd, write_csv, write_json
 from .metrics import flight_metrics
 from .scenarios.schema import Scenario, load
 from .sim.runner import SimResult, simulate
@@ -79,15 +79,6 @@ def check_out(out: Path) -> None:
                            f"(no metrics.json); it would be replaced whole, name another")
 
 
-def _on_out(fn, *args):
-    """``fn(*args, out)``, an OS error on the output folder as one line."""
-    try:
-        return fn(*args)
-    except OSError as err:
-        raise QuadsmcError(f"output folder '{args[-1]}': {err.strerror or err}"
-                           f"{' (' + str(err.filename) + ')' if err.filename else ''}") from None
-
-
 def toml_value(v) -> str:
     """A TOML value (inline tables and arrays included) of v, floats exactly."""
     if isinstance(v, bool):
@@ -142,8 +133,8 @@ def run_scenario(name_or_path: str, sets: list[str] | None = None, mode: str | N
     sc = load(name_or_path, sets=sets, mode=mode)
     check_cases(sc)
     out = Path(out) if out is not None else default_out(sc)
-    _on_out(check_out, out)
+    on_out(out, check_out, out)
     results = simulate(sc)
-    summaries = _on_out(write_results, results, out)
+    summaries = on_out(out, write_results, results, out)
     return {"scenario": sc.name, "mode": sc.mode, "out": str(out), "t_from": sc.metrics.t_from,
             "cases": summaries}

@@ -52,11 +52,9 @@ import hashlib
 import itertools
 import json
 import math
-import os
 import shutil
 import time
 import tomllib
-import uuid
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -64,7 +62,8 @@ import numpy as np
 import pandas as pd
 
 from .errors import QuadsmcError
-from .io import save_png
+from .io import atomic_file, on_out, save_png
+from .runs import toml_value
 
 SWEEP_LOG_DT = 0.01          # s: the log the metrics are computed from (100 Hz)
 DEFAULT_CHUNK = 256          # vehicles per batch
@@ -220,14 +219,6 @@ class Plan:
         return len(self.cases)
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return repr(v)
-    return json.dumps(v)
-
-
 def _timing(b) -> tuple:
     return (b.dt, b.n_steps, b.ctrl_every, b.log_every, tuple(np.asarray(b.env).tolist()))
 
@@ -296,7 +287,7 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
     combos, combo_batches = [], []
     data0 = sc.model_dump()
     for values in itertools.product(*(a.values for a in field_axes)):
-        sets_c = [f"{a.name}={_toml_value(v)}" for a, v in zip(field_axes, values)]
+        sets_c = [f"{a.name}={toml_value(v)}" for a, v in zip(field_axes, values)]
         where = ", ".join(f"{a.name} = {v}" for a, v in zip(field_axes, values))
         if sets_c:
             try:
@@ -448,14 +439,8 @@ def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
 
 
 def _atomic_parquet(df: pd.DataFrame, path: Path) -> None:
-    tmp = path.parent / f".tmp-{uuid.uuid4().hex[:8]}-{path.name}"
-    try:
+    with atomic_file(path) as tmp:
         df.to_parquet(tmp, index=False)
-        with open(tmp, "rb") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _load_parts(folder: Path, n: int) -> list[pd.DataFrame]:
@@ -511,9 +496,9 @@ def run_sweep(plan: Plan, out: Path | None = None, chunk: int = DEFAULT_CHUNK,
     if chunk < 1:
         raise QuadsmcError(f"--chunk {chunk}: must be >= 1")
     out = Path(out) if out is not None else default_out(plan)
-    _on_out(out, check_out, out)
+    on_out(out, check_out, out)
     parts_dir = out / ".parts" / plan.key[:16]
-    _on_out(out, lambda: parts_dir.mkdir(parents=True, exist_ok=True))
+    on_out(out, lambda: parts_dir.mkdir(parents=True, exist_ok=True))
     n = len(plan)
     parts = _load_parts(parts_dir, n)
     done = np.zeros(n, dtype=bool)
@@ -535,7 +520,7 @@ def run_sweep(plan: Plan, out: Path | None = None, chunk: int = DEFAULT_CHUNK,
         t0 = time.perf_counter()
         part = run_chunk(plan, idx)
         t_sim += time.perf_counter() - t0
-        _on_out(out, _atomic_parquet, part, parts_dir / f"part-{int(idx[0]):08d}.parquet")
+        on_out(out, _atomic_parquet, part, parts_dir / f"part-{int(idx[0]):08d}.parquet")
         parts.append(part)
         if progress:
             progress(len(idx), n)
@@ -544,9 +529,9 @@ def run_sweep(plan: Plan, out: Path | None = None, chunk: int = DEFAULT_CHUNK,
     results = results.reset_index(drop=True)
     if len(results) != n or not np.array_equal(results["case"].to_numpy(), np.arange(n)):
         raise QuadsmcError(f"output folder '{out}': the parts do not cover every case once")
-    _on_out(out, _atomic_parquet, results, out / RESULTS_NAME)
-    _on_out(out, _write_spec, plan, out)
-    _on_out(out, draw_map, results, plan, metric, out / MAP_NAME)
+    on_out(out, _atomic_parquet, results, out / RESULTS_NAME)
+    on_out(out, _write_spec, plan, out)
+    on_out(out, draw_map, results, plan, metric, out / MAP_NAME)
     for stale in (out / ".parts").iterdir():
         if stale.name != plan.key[:16] and stale.is_dir() and not stale.is_symlink():
             shutil.rmtree(stale, ignore_errors=True)
@@ -570,18 +555,8 @@ def _write_spec(plan: Plan, out: Path) -> None:
             "log_dt": plan.scenario.log_dt or plan.scenario.dt,
             "duration": plan.scenario.duration, "dt": plan.scenario.dt,
             "metrics": plan.scenario.metrics.model_dump()}
-    tmp = out / f".tmp-{uuid.uuid4().hex[:8]}-{SPEC_NAME}"
-    tmp.write_text(json.dumps(spec, indent=2, default=str) + "\n")
-    os.replace(tmp, out / SPEC_NAME)
-
-
-def _on_out(out: Path, fn, *args):
-    """``fn(*args)``, an OS error on the output folder ``out`` as one line."""
-    try:
-        return fn(*args)
-    except OSError as err:
-        raise QuadsmcError(f"output folder '{out}': {err.strerror or err}"
-                           f"{' (' + str(err.filename) + ')' if err.filename else ''}") from None
+    with atomic_file(out / SPEC_NAME) as tmp:
+        tmp.write_text(json.dumps(spec, indent=2, default=str) + "\n")
 
 
 # --------------------------------------------------------------------------- #
@@ -640,13 +615,8 @@ def _aggregate(results: pd.DataFrame, by: list[str], metric: str) -> pd.DataFram
     df = results[by + [metric, "status"]].copy()
     df["failed"] = df["status"] != "finished"
     df["v"] = df[metric].where(~df["failed"])
-    if worse_is_low:
-        agg = df.groupby(by, sort=False).agg(v=("v", "min"), failed=("failed", "sum"),
-                                             n=("v", "size"))
-    else:
-        agg = df.groupby(by, sort=False).agg(v=("v", "max"), failed=("failed", "sum"),
-                                             n=("v", "size"))
-    return agg
+    return df.groupby(by, sort=False).agg(v=("v", "min" if worse_is_low else "max"),
+                                          failed=("failed", "sum"), n=("v", "size"))
 
 
 def draw_map(results: pd.DataFrame, plan: Plan, metric: str, path: Path) -> None:

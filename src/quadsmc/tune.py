@@ -19,7 +19,7 @@ logarithm of the gains (``--scale log``, the default) or on the gains.
 Cost of one flight (metrics from a 100 Hz log, windows from the scenario's
 ``metrics.t_from``, the formulas of :mod:`quadsmc.metrics`)::
 
-    tracking = ITAE(x) + ITAE(y) + ITAE(z) + w_os * overshoot(z) [%]
+    tracking = ITAE(x) + ITAE(y) + ITAE(z) + w_psi * ITAE(psi) + w_os * overshoot(z) [%]
     cost     = tracking + w_chat * (chattering(U2) + chattering(U3) + chattering(U4))
                + (failed: fail_penalty + fail_per_s * (duration - t_end))
 
@@ -57,7 +57,6 @@ import os
 import pickle
 import time
 import types
-import uuid
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -65,7 +64,7 @@ import numpy as np
 from pymoo.core.problem import Problem
 
 from .errors import QuadsmcError
-from .io import save_png
+from .io import atomic_file, on_out, save_png, write_json
 
 FORMAT = 1                       # bump when the meaning of a checkpoint changes
 CHECKPOINT = "checkpoint.pkl"
@@ -562,16 +561,14 @@ def make_algorithm(plan: TunePlan):
 # --------------------------------------------------------------------------- #
 # files
 # --------------------------------------------------------------------------- #
+def _write_summary(path: Path, summary: dict) -> None:
+    with atomic_file(path) as tmp:
+        write_json(tmp, summary)
+
+
 def _atomic_write(path: Path, data: bytes) -> None:
-    tmp = path.parent / f".tmp-{uuid.uuid4().hex[:8]}-{path.name}"
-    try:
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    with atomic_file(path) as tmp:
+        tmp.write_bytes(data)
 
 
 def check_out(out: Path) -> None:
@@ -627,10 +624,6 @@ def _history_csv(history: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _png(path: Path, fig) -> None:
-    save_png(fig, path)
-
-
 def draw_convergence(plan: TunePlan, history: list[dict], start_cost: float, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -649,7 +642,7 @@ def draw_convergence(plan: TunePlan, history: list[dict], start_cost: float, pat
                  f"{', '.join(plan.specs)}", fontsize="medium")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize="small")
-    _png(path, fig)
+    save_png(fig, path)
 
 
 def draw_pareto(plan: TunePlan, F_pop: np.ndarray, F_front: np.ndarray, best: np.ndarray,
@@ -672,7 +665,7 @@ def draw_pareto(plan: TunePlan, F_pop: np.ndarray, F_front: np.ndarray, best: np
                  f"{plan.seed})\n{', '.join(plan.specs)}", fontsize="medium")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize="small")
-    _png(path, fig)
+    save_png(fig, path)
 
 
 # --------------------------------------------------------------------------- #
@@ -733,12 +726,11 @@ def run_tune(plan: TunePlan, out: Path | None = None, progress=None) -> dict:
 
     ``progress(gen, gens, best)`` is called once at the start (the
     generations done before) and after every generation."""
-    from .sweep import _on_out
 
     t_start = time.perf_counter()
     out = Path(out) if out is not None else default_out(plan)
-    _on_out(out, check_out, out)
-    _on_out(out, lambda: out.mkdir(parents=True, exist_ok=True))
+    on_out(out, check_out, out)
+    on_out(out, lambda: out.mkdir(parents=True, exist_ok=True))
     ck = out / CHECKPOINT
     state, why = _load_checkpoint(ck, plan.key)
     note = None
@@ -788,8 +780,8 @@ def run_tune(plan: TunePlan, out: Path | None = None, progress=None) -> dict:
             "gen_failed_flights": int(np.count_nonzero(res["status"]))})
         state["elapsed_s"] += time.perf_counter() - t_gens
         t_gens = time.perf_counter()
-        _on_out(out, _atomic_write, ck, _dumps(state))
-        _on_out(out, _atomic_write, out / HISTORY_NAME,
+        on_out(out, _atomic_write, ck, _dumps(state))
+        on_out(out, _atomic_write, out / HISTORY_NAME,
                 _history_csv(state["history"]).encode())
         if progress:
             progress(state["gen"], plan.gens, state["best"]["cost"])
@@ -799,10 +791,10 @@ def run_tune(plan: TunePlan, out: Path | None = None, progress=None) -> dict:
 
     best, start = state["best"], state["start"]
     start_cost = float(total_cost(plan, {k: v[None] for k, v in start.items()}, start)[0])
-    _on_out(out, _atomic_write, out / GAINS_NAME,
+    on_out(out, _atomic_write, out / GAINS_NAME,
             gains_toml(plan, best["gains"], best["cost"], start_cost).encode())
-    _on_out(out, _atomic_write, out / HISTORY_NAME, _history_csv(state["history"]).encode())
-    _on_out(out, draw_convergence, plan, state["history"], start_cost, out / CONVERGENCE_NAME)
+    on_out(out, _atomic_write, out / HISTORY_NAME, _history_csv(state["history"]).encode())
+    on_out(out, draw_convergence, plan, state["history"], start_cost, out / CONVERGENCE_NAME)
     front = None
     if plan.n_obj == 2:
         popF = alg.pop.get("F")
@@ -810,12 +802,12 @@ def run_tune(plan: TunePlan, out: Path | None = None, progress=None) -> dict:
         Ff, Xf = front_pop.get("F"), front_pop.get("X")
         bestF = np.array([(best["flights"]["tracking"] + best["flights"]["penalty"]).sum(),
                           best["flights"]["second"].sum()])
-        _on_out(out, draw_pareto, plan, popF, Ff, bestF, out / PARETO_NAME)
+        on_out(out, draw_pareto, plan, popF, Ff, bestF, out / PARETO_NAME)
         gv = decode(plan, Xf)
         lines = [",".join(["tracking", plan.objective2] + [p.name for p in plan.params])]
         for f, v in sorted(zip(Ff.tolist(), gv.tolist())):
             lines.append(",".join(repr(float(a)) for a in (*f, *v)))
-        _on_out(out, _atomic_write, out / PARETO_CSV, ("\n".join(lines) + "\n").encode())
+        on_out(out, _atomic_write, out / PARETO_CSV, ("\n".join(lines) + "\n").encode())
         front = len(Ff)
     from .sim.layout import STATUS_NAMES
     summary = {
@@ -837,9 +829,6 @@ def run_tune(plan: TunePlan, out: Path | None = None, progress=None) -> dict:
         "pareto_front": front, "resumed_at_gen": resumed_at,
         "tune_s_total": state["elapsed_s"], "this_run_s": time.perf_counter() - t_start,
         "this_run_sim_s": t_sim}
-    from .io import write_json
-    tmp = out / f".tmp-{uuid.uuid4().hex[:8]}-{SUMMARY_NAME}"
-    _on_out(out, write_json, tmp, summary)
-    os.replace(tmp, out / SUMMARY_NAME)
+    on_out(out, _write_summary, out / SUMMARY_NAME, summary)
     summary.update(out=str(out), note=note, gains_file=str(out / GAINS_NAME))
     return summary

@@ -93,9 +93,7 @@ def c2(results, mode):
     r = _res(results, "thesis-nominal", mode)
     if (bad := _needs(r, 4.0)):
         return _na(bad)
-    d, t = r.data, r.data["t"].to_numpy()
-    ex = max_abs_error(t, d["x"].to_numpy(), d["x_ref"].to_numpy(), t_from=2.0)
-    ey = max_abs_error(t, d["y"].to_numpy(), d["y_ref"].to_numpy(), t_from=2.0)
+    ex, ey = (_window_max_error(r, c, 2.0, None) for c in ("x", "y"))
     return _entry(_verdict(max(ex, ey) <= 0.01), f"max |e_x| {ex:.4f} m, max |e_y| {ey:.4f} m "
                   "after 2 s", {"max_abs_ex_m": ex, "max_abs_ey_m": ey, "t_from_s": 2.0})
 
@@ -113,9 +111,7 @@ def c4(results, mode):
     r = _res(results, "thesis-nominal", mode)
     if (bad := _needs(r, 2.0)):
         return _na(bad)
-    d, t = r.data, r.data["t"].to_numpy()
-    e = {c: max_abs_error(t, d[c].to_numpy(), d[f"{c}_ref"].to_numpy(), t_from=1.0)
-         for c in ("phi", "theta", "psi")}
+    e = {c: _window_max_error(r, c, 1.0, None) for c in ("phi", "theta", "psi")}
     return _entry(_verdict(max(e.values()) <= 0.01),
                   ", ".join(f"{c} {v:.4f}" for c, v in e.items()) + " rad after 1 s",
                   {"max_abs_error_rad": e, "t_from_s": 1.0})
@@ -184,11 +180,9 @@ def c8(results, mode):
         if r.status != "finished":
             bad_runs.append(f"{r.case} {_ended(r)}")
             continue
-        d, t = r.data, r.data["t"].to_numpy()
-        if t[-1] < 4.0:
+        if r.data["t"].iloc[-1] < 4.0:
             return _na((NA, "run too short"))
-        nums[r.case] = max(max_abs_error(t, d[c].to_numpy(), d[f"{c}_ref"].to_numpy(),
-                                         t_from=3.0) for c in ("x", "y", "z"))
+        nums[r.case] = max(_window_max_error(r, c, 3.0, None) for c in ("x", "y", "z"))
     worst = max(nums.values()) if nums else math.inf
     ok = not bad_runs and worst <= 0.05
     val = f"worst position error after 3 s {worst:.3f} m"
@@ -328,6 +322,13 @@ def claims_markdown(claims, modes=("ideal", "physical")) -> str:
         lines.append(f"| {c['id']} | {c['claim']} ({c['section']}) | " + " | ".join(cells) +
                      f" | {fig} |")
     return "\n".join(lines) + "\n"
+
+
+def claims_section(claims, modes, notes: dict, tuning: dict | None) -> str:
+    """The mode notes, the claims table and the GA finding: the body shared by
+    claims.md and the README's claims section."""
+    return ("".join(f"- **{m}**: {notes.get(m, '')}\n" for m in modes) + "\n"
+            + claims_markdown(claims, modes) + tuning_markdown(tuning))
 
 
 def tuning_markdown(tuning: dict | None) -> str:

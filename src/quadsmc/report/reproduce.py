@@ -10,10 +10,10 @@ import pandas as pd
 from rich.progress import Progress
 
 from ..io import atomic_dir, write_json
-from ..metrics import flight_metrics
+from ..runs import case_summary
 from ..scenarios import load
 from ..sim.runner import simulate
-from .claims import claims_markdown, evaluate_claims, tuning_markdown
+from .claims import claims_section, evaluate_claims
 
 THESIS_SCENARIOS = (
     "thesis-openloop-throttle", "thesis-openloop-roll", "thesis-openloop-pitch",
@@ -96,13 +96,10 @@ def metrics_table(results) -> pd.DataFrame:
     for scen, by_mode in results.items():
         for mode, rs in by_mode.items():
             for r in rs:
-                sc = r.scenario
+                s = case_summary(r)
                 base = {"scenario": scen, "mode": mode, "case": r.case,
-                        "controller": sc.controller.name,
-                        "adaptive_law": sc.controller.adaptive_law if sc.controller.name == "asmc"
-                        else "fixed", "status": r.status, "t_end": r.t_end}
-                for ch, m in flight_metrics(r.data, band=sc.metrics.band,
-                                            t_from=sc.metrics.t_from).items():
+                        **{k: s[k] for k in ("controller", "adaptive_law", "status", "t_end")}}
+                for ch, m in s["channels"].items():
                     rows.append({**base, "channel": ch, **m})
     return pd.DataFrame(rows)
 
@@ -124,8 +121,7 @@ def reproduce(out: Path, quick: bool = False, show_progress: bool = True) -> dic
             (tmp / "claims.md").write_text(
                 "# The thesis's claims, measured\n\n" + ("(quick run: short horizons, most "
                                                          "claims not measurable)\n\n" if quick else "")
-                + "".join(f"- **{m}**: {MODE_NOTES[m]}\n" for m in CLAIM_MODES) + "\n"
-                + claims_markdown(claims, CLAIM_MODES) + tuning_markdown(tuning))
+                + claims_section(claims, CLAIM_MODES, MODE_NOTES, tuning))
             metrics_table(results).to_csv(tmp / "metrics.csv", index=False)
         progress.advance(task)
     return {"out": str(out), "figures": len(figs), "claims": claims,
