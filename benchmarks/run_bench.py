@@ -297,7 +297,7 @@ from pathlib import Path
 T = time.perf_counter
 t0 = T()
 import quadsmc.cli  # what the console script imports first
-from quadsmc.runs import case_summary, write_results
+from quadsmc.studies.run import case_summary, write_results
 from quadsmc.scenarios.schema import load
 from quadsmc.sim.runner import simulate
 t1 = T()

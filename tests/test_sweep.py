@@ -22,7 +22,7 @@ import pandas as pd
 import pytest
 
 from quadsmc.errors import QuadsmcError
-from quadsmc.sweep import parse_axis, parse_grid, plan_sweep
+from quadsmc.studies.sweep import parse_axis, parse_grid, plan_sweep
 from helpers import quadsmc_script
 
 

@@ -24,7 +24,7 @@ from quadsmc.errors import QuadsmcError
 from quadsmc.metrics import flight_metrics
 from quadsmc.sim.layout import COLUMNS
 from quadsmc.sim.runner import run_batch
-from quadsmc.tune import (KILL_AFTER_ENV, Weights, combine, flight_cost_from_metrics,
+from quadsmc.studies.tune import (KILL_AFTER_ENV, Weights, combine, flight_cost_from_metrics,
                           flight_terms, parse_bounds, parse_params, plan_tune)
 
 QUADSMC = quadsmc_script()
@@ -266,7 +266,7 @@ def test_normalized_cost_weighs_each_flight_by_its_start_cost():
 
     import numpy as np
 
-    from quadsmc.tune import Weights, total_cost
+    from quadsmc.studies.tune import Weights, total_cost
 
     plan = types.SimpleNamespace(weights=Weights(normalize=True))
     start = {"cost": np.array([2.0, 8.0, 1004.0]), "penalty": np.array([0.0, 0.0, 1000.0])}
@@ -282,7 +282,7 @@ def test_normalized_cost_weighs_each_flight_by_its_start_cost():
 def test_tuned_c2_finding_is_measured(tmp_path):
     """reproduce's GA finding on C2: a seeded GA on the thesis ASMC, then C2
     measured on a run with the written gains (a verdict with numbers)."""
-    from quadsmc.report.reproduce import tuned_c2
+    from quadsmc.studies.reproduce import tuned_c2
 
     f = tuned_c2(tmp_path / "t")
     assert f["claim"] == "C2" and f["verdict"] in {"holds", "does not hold"}

@@ -63,7 +63,7 @@ def run(
                         "still wins")] = None,
 ) -> None:
     """Run a scenario: writes trajectory.csv and metrics.json (one folder per case)."""
-    from .runs import run_scenario
+    from .studies.run import run_scenario
     with _user_errors(scenario):
         summary = run_scenario(scenario, sets=set_ or [], mode=mode, out=out, gains=gains)
     table = Table(title=escape(f"{summary['scenario']} ({summary['mode']} mode)"))
@@ -93,7 +93,7 @@ def reproduce(
 ) -> None:
     """Run every thesis scenario in ideal and physical mode; write the figures,
     claims.json / claims.md (C1-C12 measured and judged) and metrics.csv."""
-    from .report.reproduce import CLAIM_MODES as MODES, reproduce as run_reproduce
+    from .studies.reproduce import CLAIM_MODES as MODES, reproduce as run_reproduce
     try:
         res = run_reproduce(out, quick=quick)
     except QuadsmcError as err:
@@ -152,7 +152,7 @@ def sweep(
     """Sweep a scenario over a grid (and Monte Carlo draws): writes results.parquet
     (one row per case: parameters, status, metrics from a 100 Hz log) and
     robustness-map.png; an interrupted sweep run again resumes."""
-    from .sweep import RichProgress, plan_sweep, run_sweep
+    from .studies.sweep import RichProgress, plan_sweep, run_sweep
     try:
         with _user_errors(scenario):
             plan = plan_sweep(scenario, sets=set_ or [], mode=mode, grid=grid or [],
@@ -186,7 +186,7 @@ def bench(
     plain Python, scipy solve_ivp, the quadsmc kernel (1 and 1000 vehicles) and, with
     the optional extra 'bench', RotorPy; prints vehicle-steps/s and ratios, writes
     bench.json (needs the source checkout's benchmarks/ folder)."""
-    from .bench import run_bench
+    from .studies.bench import run_bench
     try:
         _, shown = run_bench(out, quick=quick, progress=lambda m: err_console.print(
             m, markup=False, highlight=False, soft_wrap=True))
@@ -240,7 +240,7 @@ def tune(
     --gains), history.csv, convergence.png (pareto.png with nsga2); checkpoints every
     generation, and the same command run again resumes."""
     import time
-    from .tune import Weights, plan_tune, run_tune
+    from .studies.tune import Weights, plan_tune, run_tune
     t0 = time.perf_counter()
     label = scenarios[0] if scenarios else "-"
     try:

@@ -7,11 +7,12 @@ import math
 import tomllib
 from pathlib import Path
 
-from .errors import QuadsmcError
-from .io import atomic_dir, on_out, refuse_cwd, write_csv, write_json
-from .metrics import flight_metrics
-from .scenarios.schema import Scenario, load
-from .sim.runner import SimResult, simulate
+from ..errors import QuadsmcError
+from .common import toml_value
+from ..io import atomic_dir, on_out, refuse_cwd, write_csv, write_json
+from ..metrics import flight_metrics
+from ..scenarios.schema import Scenario, load
+from ..sim.runner import SimResult, simulate
 
 
 def case_summary(r: SimResult) -> dict:
@@ -77,24 +78,6 @@ def check_out(out: Path) -> None:
                         or any((e / "metrics.json").is_file() for e in entries if e.is_dir())):
         raise QuadsmcError(f"output folder '{out}': not empty and holds no earlier run "
                            f"(no metrics.json); it would be replaced whole, name another")
-
-
-def toml_value(v) -> str:
-    """A TOML value (inline tables and arrays included) of v, floats exactly."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else ("nan" if v != v else
-                                                   "inf" if v > 0 else "-inf")
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
-    raise QuadsmcError(f"{v!r}: not a TOML value")
 
 
 def gains_sets(path: Path) -> list[str]:

@@ -10,10 +10,10 @@ import pandas as pd
 from rich.progress import Progress
 
 from ..io import atomic_dir, write_json
-from ..runs import case_summary
+from .run import case_summary
 from ..scenarios import load
 from ..sim.runner import simulate
-from .claims import claims_section, evaluate_claims
+from ..report.claims import claims_section, evaluate_claims
 
 THESIS_SCENARIOS = (
     "thesis-openloop-throttle", "thesis-openloop-roll", "thesis-openloop-pitch",
@@ -75,9 +75,9 @@ def tuned_c2(out: Path, seed: int = 0) -> dict:
     find gains of the thesis ASMC for which C2 holds in ideal mode?  A small
     seeded GA over the surface slopes and adaptation gains, then C2 on a full
     run with the best gains."""
-    from ..runs import gains_sets
-    from ..tune import plan_tune, run_tune
-    from .claims import c2
+    from .run import gains_sets
+    from .tune import plan_tune, run_tune
+    from ..report.claims import c2
     spec = dict(params="lam.xy,lam.att,lam.z,beta", bounds="0.3x:3x", pop=16, gens=8)
     plan = plan_tune(["thesis-nominal"], spec["params"], spec["bounds"], pop=spec["pop"],
                      gens=spec["gens"], seed=seed, sets=["duration=10", "metrics.t_from=2"],
@@ -105,7 +105,7 @@ def metrics_table(results) -> pd.DataFrame:
 
 
 def reproduce(out: Path, quick: bool = False, show_progress: bool = True) -> dict:
-    from .figures import FIGURE_IDS, write_figures
+    from ..report.figures import FIGURE_IDS, write_figures
     t0 = time.perf_counter()
     with Progress(disable=not show_progress, transient=False) as progress:
         results = run_all(quick=quick, progress=progress)

@@ -63,8 +63,8 @@ from pathlib import Path
 import numpy as np
 from pymoo.core.problem import Problem
 
-from .errors import QuadsmcError
-from .io import atomic_file, on_out, save_png, write_json
+from ..errors import QuadsmcError
+from ..io import atomic_file, on_out, save_png, write_json
 
 FORMAT = 1                       # bump when the meaning of a checkpoint changes
 CHECKPOINT = "checkpoint.pkl"
@@ -162,10 +162,10 @@ def _split(items: list[str] | str | None) -> list[str]:
 
 def parse_params(items: list[str] | str) -> list[Param]:
     """``lam.z,kp.att,beta`` as parameters (their slots of C)."""
-    from .control.layout import (C_BETA, C_DEAD, C_EPS, C_GAMMA0, C_GMAX, C_K, C_KI,
+    from ..control.layout import (C_BETA, C_DEAD, C_EPS, C_GAMMA0, C_GMAX, C_K, C_KI,
                                  C_KP, C_LAM, C_SIGMA)
-    from .params import GAIN_FIELDS
-    from .state import CHANNELS
+    from ..params import GAIN_FIELDS
+    from ..state import CHANNELS
     offsets = {"lam": C_LAM, "beta": C_BETA, "K": C_K, "eps": C_EPS, "gamma0": C_GAMMA0,
                "gamma_max": C_GMAX, "kp": C_KP, "ki": C_KI, "sigma": C_SIGMA, "dead": C_DEAD}
     assert set(offsets) == set(GAIN_FIELDS)
@@ -263,9 +263,9 @@ def plan_tune(scenarios: list[str], params: list[str] | str, bounds: list[str] |
               weights: Weights = Weights(), objective2: str = "chattering",
               sets: list[str] | None = None, mode: str | None = None) -> TunePlan:
     """Parse and check everything; resolve every flight's kernel inputs."""
-    from .scenarios.schema import load, validate
-    from .sim.runner import Batch, build_batch
-    from .sweep import SWEEP_LOG_DT, _source_hash, _timing
+    from ..scenarios.schema import load, validate
+    from ..sim.runner import Batch, build_batch
+    from .common import SWEEP_LOG_DT, source_hash, timing
 
     if algorithm not in ALGORITHMS:
         raise QuadsmcError(f"--algorithm {algorithm!r}: allowed: {', '.join(ALGORITHMS)}")
@@ -332,7 +332,7 @@ def plan_tune(scenarios: list[str], params: list[str] | str, bounds: list[str] |
     for b in batches:
         idx = list(range(k0, k0 + len(b)))
         k0 += len(b)
-        t = _timing(b)
+        t = timing(b)
         if t in keys:
             g = groups[keys.index(t)]
             g.batch, g.flights = Batch.concat([g.batch, b]), g.flights + idx
@@ -349,7 +349,7 @@ def plan_tune(scenarios: list[str], params: list[str] | str, bounds: list[str] |
             "specs": list(scenarios),
             "params": [[p.name, list(p.slots), p.low, p.high] for p in plist],
             "algorithm": algorithm, "pop": pop, "gens": gens, "seed": seed, "scale": scale,
-            "weights": vars(weights), "objective2": objective2, "source": _source_hash()}
+            "weights": vars(weights), "objective2": objective2, "source": source_hash()}
     plan.key = hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()
                               ).hexdigest()
     return plan
@@ -358,7 +358,7 @@ def plan_tune(scenarios: list[str], params: list[str] | str, bounds: list[str] |
 def _controller_table(ctrl, sets: list[str], params: list[Param]) -> dict:
     """The gains file's [controller] table before the tuned entries: the
     controller's name and preset, and the ``controller.*`` overrides given."""
-    from .scenarios.schema import apply_overrides
+    from ..scenarios.schema import apply_overrides
     table = {"name": ctrl.name, "gains": ctrl.gains}
     given = apply_overrides({}, [s for s in sets if s.split("=", 1)[0].strip()
                                  .startswith("controller.")]).get("controller", {})
@@ -396,7 +396,7 @@ def flight_terms(rows: np.ndarray, n_valid: np.ndarray, t_from: np.ndarray) -> d
     """The cost terms of each flight of a kernel log (vectorised
     :mod:`quadsmc.metrics`): ITAE of x, y, z, psi; chattering and effort of U2..U4
     from ``t_from``; z overshoot; t_end.  ``nan`` where a window is empty."""
-    from .sim.layout import COL
+    from ..sim.layout import COL
     n, L, _ = rows.shape
     k = np.arange(L)[None, :]
     t = rows[:, :, COL["t"]]
@@ -468,9 +468,9 @@ def evaluate(plan: TunePlan, gains: np.ndarray | None) -> dict:
     """Fly every candidate (rows of ``gains``; None: the scenarios' own gains
     once) on every flight.  Returns per-flight arrays of shape
     (candidates, flights): the terms of :func:`combine`, ``status``, ``t_end``."""
-    from .sim.layout import COLUMNS
-    from .sim.runner import run_batch
-    from .sweep import LOG_BUDGET
+    from ..sim.layout import COLUMNS
+    from ..sim.runner import run_batch
+    from .common import LOG_BUDGET
 
     n_cand = 1 if gains is None else gains.shape[0]
     n_fl = len(plan.flights)
@@ -573,7 +573,7 @@ def _atomic_write(path: Path, data: bytes) -> None:
 
 def check_out(out: Path) -> None:
     """An output folder: new, or one that holds a tune (its files are replaced)."""
-    from .io import refuse_cwd
+    from ..io import refuse_cwd
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise QuadsmcError(f"output folder '{out}': exists and is not a folder")
@@ -597,7 +597,7 @@ def gains_table(plan: TunePlan, values: np.ndarray) -> dict:
         entry = table.get(p.field)
         if not isinstance(entry, dict):
             # one number for every channel (or none): as a table of all six
-            from .state import CHANNELS
+            from ..state import CHANNELS
             entry = {} if entry is None else dict.fromkeys(CHANNELS, entry)
         for c in p.channels:
             entry[c] = float(v)
@@ -606,7 +606,7 @@ def gains_table(plan: TunePlan, values: np.ndarray) -> dict:
 
 
 def gains_toml(plan: TunePlan, values: np.ndarray, cost: float, start_cost: float) -> str:
-    from .runs import toml_value
+    from .common import toml_value
     lines = [f"# quadsmc tune: {plan.algorithm} best gains over {', '.join(plan.specs)}",
              f"# {len(plan.flights)} flights, pop {plan.pop}, {plan.gens} generations, "
              f"seed {plan.seed}; cost {cost:.6g} (start gains {start_cost:.6g})",
@@ -809,7 +809,7 @@ def run_tune(plan: TunePlan, out: Path | None = None, progress=None) -> dict:
             lines.append(",".join(repr(float(a)) for a in (*f, *v)))
         on_out(out, _atomic_write, out / PARETO_CSV, ("\n".join(lines) + "\n").encode())
         front = len(Ff)
-    from .sim.layout import STATUS_NAMES
+    from ..sim.layout import STATUS_NAMES
     summary = {
         "scenarios": plan.specs, "algorithm": plan.algorithm, "pop": plan.pop,
         "gens": plan.gens, "seed": plan.seed, "scale": plan.scale,

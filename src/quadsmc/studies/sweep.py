@@ -61,13 +61,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .errors import QuadsmcError
-from .io import atomic_file, on_out, save_png
-from .runs import toml_value
+from ..errors import QuadsmcError
+from ..io import atomic_file, on_out, save_png
+from .common import LOG_BUDGET, SWEEP_LOG_DT, source_hash, timing, toml_value
 
-SWEEP_LOG_DT = 0.01          # s: the log the metrics are computed from (100 Hz)
 DEFAULT_CHUNK = 256          # vehicles per batch
-LOG_BUDGET = 256 * 2 ** 20   # bytes of log rows per batch at most (chunks shrink to fit)
 MC_MASS = 0.2                # mass factor uniform in [1 - MC_MASS, 1 + MC_MASS]
 MC_INERTIA = 0.2             # Ixx, Iyy, Izz factors likewise, independently
 MC_WIND = 1.8                # wind size uniform in [-MC_WIND, MC_WIND] (no wind axis)
@@ -219,27 +217,10 @@ class Plan:
         return len(self.cases)
 
 
-def _timing(b) -> tuple:
-    return (b.dt, b.n_steps, b.ctrl_every, b.log_every, tuple(np.asarray(b.env).tolist()))
-
-
-def _source_hash() -> str:
-    """The package's source: results of another version are not reused."""
-    h = hashlib.sha256()
-    root = Path(__file__).resolve().parent
-    for f in sorted(root.rglob("*.py")):
-        h.update(str(f.relative_to(root)).encode())
-        h.update(f.read_bytes())
-    for f in sorted(root.rglob("*.toml")):
-        h.update(str(f.relative_to(root)).encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()
-
-
 def metric_columns() -> tuple[str, ...]:
     """The flattened metric columns, in order (from flight_metrics itself)."""
-    from .metrics import flight_metrics
-    from .sim.layout import COLUMNS
+    from ..metrics import flight_metrics
+    from ..sim.layout import COLUMNS
     df = pd.DataFrame(np.zeros((3, len(COLUMNS))), columns=list(COLUMNS))
     df["t"] = [0.0, 1.0, 2.0]
     cols = [f"{ch}_{k}" for ch, m in flight_metrics(df).items() for k in m]
@@ -253,9 +234,9 @@ def result_columns(metrics: tuple[str, ...]) -> tuple[str, ...]:
 def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = None,
                grid: list[str] | None = None, monte_carlo: int = 0, seed: int = 0) -> Plan:
     """Parse and check everything, and resolve every case's kernel inputs."""
-    from .disturbance import StepDisturbance
-    from .scenarios.schema import apply_overrides, load, validate
-    from .sim.runner import Batch, build_batch
+    from ..disturbance import StepDisturbance
+    from ..scenarios.schema import apply_overrides, load, validate
+    from ..sim.runner import Batch, build_batch
 
     axes = parse_grid(list(grid or []))
     if monte_carlo < 0:
@@ -298,7 +279,7 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
         else:
             sc_c = sc
         b = build_batch(sc_c) if sets_c else base
-        if _timing(b) != _timing(base):
+        if timing(b) != timing(base):
             raise QuadsmcError(f"--grid ({where}): changes the time step, duration, control "
                                f"rate, log rate or envelope; the cases of a batch share them")
         combos.append(sc_c)
@@ -389,7 +370,7 @@ def _key(sc, axes: list[Axis], monte_carlo: int, seed: int) -> str:
     spec = {"format": FORMAT, "scenario": sc.model_dump(mode="json"),
             "axes": [[a.name, [[type(v).__name__, v] for v in a.values]] for a in axes],
             "monte_carlo": [monte_carlo, seed, MC_MASS, MC_INERTIA, MC_WIND] if monte_carlo
-            else None, "log_dt": SWEEP_LOG_DT, "source": _source_hash()}
+            else None, "log_dt": SWEEP_LOG_DT, "source": source_hash()}
     return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()
 
 
@@ -405,9 +386,9 @@ def chunk_batch(plan: Plan, idx: np.ndarray):
 
 def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
     """Run the cases ``idx``; their parameter rows with status and metrics."""
-    from .metrics import flight_metrics
-    from .sim.layout import COLUMNS, STATUS_NAMES
-    from .sim.runner import run_batch
+    from ..metrics import flight_metrics
+    from ..sim.layout import COLUMNS, STATUS_NAMES
+    from ..sim.runner import run_batch
 
     b = chunk_batch(plan, idx)
     rows, status, n_valid = run_batch(b, log=True)
@@ -487,7 +468,7 @@ def run_sweep(plan: Plan, out: Path | None = None, chunk: int = DEFAULT_CHUNK,
 
     ``progress(advance, total)`` is called once with the number of cases
     found finished in earlier parts, then after every chunk with its size."""
-    from .sim.layout import COLUMNS
+    from ..sim.layout import COLUMNS
 
     t_start = time.perf_counter()
     if metric not in map_metrics(plan):

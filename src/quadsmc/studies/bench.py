@@ -12,14 +12,14 @@ import importlib.util
 import sys
 from pathlib import Path
 
-from .errors import QuadsmcError
+from ..errors import QuadsmcError
 
 PACKAGE = "quadsmc_benchmarks"
 
 
 def benchmarks_dir() -> Path:
     """``<repository>/benchmarks`` for this (editable, src-layout) install."""
-    return Path(__file__).resolve().parents[2] / "benchmarks"
+    return Path(__file__).resolve().parents[3] / "benchmarks"
 
 
 def load_benchmarks():
