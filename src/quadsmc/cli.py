@@ -203,12 +203,13 @@ def tune(
     scenarios: Annotated[list[str], typer.Argument(
         help="scenarios (packaged names or TOML files); NAME@CASE,CASE picks cases, "
              "e.g. physical-mass@m0.1,m7")],
-    params: Annotated[list[str], typer.Option(
-        "--params", help="gains to tune, comma-separated: FIELD.CHANNEL (lam.z, kp.phi), "
-                         "FIELD.xy, FIELD.att (phi+theta), FIELD (all six)")],
     bounds: Annotated[list[str], typer.Option(
         "--bounds", help="LOW:HIGH per parameter, comma-separated (one pair: for all); "
                          "0.3x:3x = multiples of the start value")],
+    params: Annotated[Optional[list[str]], typer.Option(
+        "--params", help="gains to tune, comma-separated: FIELD.CHANNEL (lam.z, kp.phi), "
+                         "FIELD.xy, FIELD.att (phi+theta), FIELD (all six); default: the "
+                         "gains the controller declares tunable (quadsmc controllers)")] = None,
     controller: Annotated[Optional[str], typer.Option(
         help="controller of every scenario (default: the scenarios' own)")] = None,
     algorithm: Annotated[str, typer.Option(

@@ -93,3 +93,90 @@ def _borrow(typingctx, a):
 @overload(borrow, jit_options=JIT_OPTIONS)
 def _borrow_overload(a):
     return lambda a: _borrow(a)
+
+
+# --- flat-vector layouts -----------------------------------------------------
+
+class Layout:
+    """Named blocks of a flat float vector, declared once by name and width;
+    offsets follow from the order (never hand-chained).
+
+    A block's width is an int, or a tuple of suffixes (one slot each), which
+    also names its columns: ``("s", ("phi", "theta"))`` gives ``s_phi, s_theta``.
+
+    >>> L = Layout(("lam", 6), ("wn", 1))
+    >>> L.offset("wn"), L.size
+    (6, 7)
+    """
+
+    def __init__(self, *blocks: tuple[str, int | tuple[str, ...]]):
+        self.offsets: dict[str, int] = {}
+        self.widths: dict[str, int] = {}
+        self.suffixes: dict[str, tuple[str, ...] | None] = {}
+        off = 0
+        for name, width in blocks:
+            if name in self.offsets:
+                raise ValueError(f"layout: block {name!r} declared twice")
+            sfx = tuple(width) if isinstance(width, (tuple, list)) else None
+            n = len(sfx) if sfx is not None else int(width)
+            self.offsets[name], self.widths[name], self.suffixes[name] = off, n, sfx
+            off += n
+        self.size = off
+
+    def offset(self, name: str) -> int:
+        return self.offsets[name]
+
+    def slice(self, name: str) -> slice:
+        o = self.offsets[name]
+        return slice(o, o + self.widths[name])
+
+    def starts(self, *names: str) -> tuple[int, ...]:
+        """The offsets of ``names``, to bind as module constants for the
+        compiled code (numba folds module-level ints)."""
+        return tuple(self.offsets[n] for n in names)
+
+    def columns(self) -> tuple[str, ...]:
+        """One name per slot: ``name`` (width 1), ``name_suffix``, or
+        ``name_i``."""
+        out: list[str] = []
+        for name, n in self.widths.items():
+            sfx = self.suffixes[name]
+            if sfx is not None:
+                out += [f"{name}_{s}" for s in sfx]
+            elif n == 1:
+                out.append(name)
+            else:
+                out += [f"{name}_{i}" for i in range(n)]
+        return tuple(out)
+
+    def __repr__(self) -> str:
+        return "Layout(" + ", ".join(f"{k}:{self.widths[k]}" for k in self.offsets) + ")"
+
+
+# --- compile only what runs: dispatch on a literal index ---------------------
+
+def literal_dispatch(impls: tuple, doc: str):
+    """``f(kind, *args) = impls[kind](*args)``.
+
+    In Python a table look-up.  In compiled code ``kind`` must be a literal
+    integer (the kernel asks for one with ``numba.literally``); the overload
+    then returns ``impls[kind]`` alone, so a kernel specialisation compiles
+    one implementation, whatever the length of the table, and numba's disk
+    cache keeps each specialisation."""
+
+    def dispatch(kind, *args):
+        return impls[kind](*args)
+
+    dispatch.__doc__ = doc
+
+    @overload(dispatch, jit_options=JIT_OPTIONS)
+    def _dispatch_overload(kind, *args):
+        if not isinstance(kind, types.IntegerLiteral):
+            return None          # numba retries with the literal
+        fn = impls[kind.literal_value]
+
+        def impl(kind, *args):
+            return fn(*args)
+        return impl
+
+    return dispatch

@@ -15,14 +15,15 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from ..disturbance import StepDisturbance
 from ..errors import QuadsmcError, one_line
-from ..control.asmc import ControllerConfig
-from ..params import (AIRFRAME_PRESETS, GAIN_FIELDS, GAIN_PRESETS, Airframe, Gains, airframe,
-                      gains)
+from ..control.registry import CONTROLLERS, get as get_controller, params_union
+from ..control.smc.config import ThesisASMC
+from ..params import AIRFRAME_PRESETS, Airframe, airframe
 from ..reference import Reference
+from ..sim.sensor import MAX_DELAY
 
 MODES = ("ideal", "physical")
 MODE_DEFAULTS = {
@@ -48,33 +49,36 @@ class ParamsSection(BaseModel):
         return dict(self.model_extra or {})
 
 
-ChannelGains = dict[str, float] | float
+#: the ``[controller]`` table: the parameter model of the controller it names
+#: (a union over the registry, discriminated by ``name``; default asmc)
+ControllerSection = params_union()
 
 
-class ControllerSection(ControllerConfig):
-    """``[controller]``: the controller's options, a gain preset plus
-    per-channel overrides (a table such as ``lam = { z = 30 }`` or one number
-    for every channel), and what the controller believes of the airframe."""
+class SensorSection(_Strict):
+    """``[sensor]``: what the controller measures (sim/sensor.py)."""
 
-    name: Literal["asmc", "smc", "asmc-physical", "openloop"] = "asmc"
-    adaptive_law: Literal["integral", "proportional", "fixed"] = "integral"
-    switching: Literal["tanh", "sign"] | None = None
-    allocation: Literal["clamp", "priority", "airmode"] = "clamp"
-    gains: str = "thesis-table-5.2"
-    lam: ChannelGains = {}
-    beta: ChannelGains = {}
-    K: ChannelGains = {}
-    eps: ChannelGains = {}
-    gamma0: ChannelGains = {}
-    gamma_max: ChannelGains = {}
-    kp: ChannelGains = {}
-    ki: ChannelGains = {}
-    sigma: ChannelGains = {}
-    dead: ChannelGains = {}
-    model: dict[str, float] = {}    # what the controller believes, if not the nominal airframe
+    noise: tuple[float, float, float, float] = Field(
+        (0.0, 0.0, 0.0, 0.0), description="noise std: angle [rad], rate [rad/s], "
+                                           "position [m], velocity [m/s]")
+    delay: int = Field(0, ge=0, le=MAX_DELAY - 1, description="measurement delay "
+                                                               "[control periods]")
 
-    def config(self) -> ControllerConfig:
-        return ControllerConfig(**{k: getattr(self, k) for k in ControllerConfig.model_fields})
+    def model_post_init(self, _ctx) -> None:
+        for v in self.noise:
+            if not (v >= 0 and v != float("inf")):
+                raise ValueError(f"sensor.noise = {list(self.noise)}: each std must be "
+                                 f"finite and >= 0")
+
+
+class ActuatorSection(_Strict):
+    """``[actuator]``: what turns the controller's U into forces and torques
+    (``actuator = "rotors"`` at the top level is short for ``kind``)."""
+
+    kind: Literal["ideal", "rotors"] | None = Field(
+        None, description="ideal: U applied as commanded | rotors: rotor speeds clamped to "
+                          "[0, w_max] with motor lag (default: the mode's)")
+    allocation: Literal["clamp", "priority", "airmode"] = Field(
+        "clamp", description="clamp (inverse mixer, each rotor clamped) | priority | airmode")
 
 
 class Envelope(_Strict):
@@ -99,7 +103,6 @@ class Scenario(_Strict):
     description: str = ""
     mode: Literal["ideal", "physical"] = "ideal"
     model: Literal["reduced", "newton-euler"] | None = None
-    actuator: Literal["ideal", "rotors"] | None = None
     ground: bool | None = None
     saturate: bool = False
     duration: float = Field(20.0, gt=0, le=3600)
@@ -108,7 +111,9 @@ class Scenario(_Strict):
     log_dt: float | None = Field(None, ge=0, description="s; None = every plant step")
     seed: int = Field(0, ge=0)
     params: ParamsSection = ParamsSection()
-    controller: ControllerSection = ControllerSection()
+    controller: ControllerSection = ThesisASMC()
+    sensor: SensorSection = SensorSection()
+    actuator: ActuatorSection = ActuatorSection()
     reference: Reference = Reference()
     disturbance: StepDisturbance | None = None
     initial: dict[str, float] = {}
@@ -117,8 +122,15 @@ class Scenario(_Strict):
     cases: list[Case] = []
 
     # --- resolved settings --------------------------------------------------
+    @model_validator(mode="before")
+    @classmethod
+    def _actuator_kind_shorthand(cls, data):
+        if isinstance(data, dict) and isinstance(data.get("actuator"), str):
+            data = {**data, "actuator": {"kind": data["actuator"]}}
+        return data
+
     def setting(self, key: str):
-        val = getattr(self, key)
+        val = self.actuator.kind if key == "actuator" else getattr(self, key)
         return MODE_DEFAULTS[self.mode][key] if val is None else val
 
     def airframe(self, plant: dict[str, float] | None = None) -> Airframe:
@@ -129,13 +141,8 @@ class Scenario(_Strict):
         over = {**self.params.overrides(), **self.controller.model}
         return _validated(lambda: airframe(self.params.preset, **over), "controller.model")
 
-    def gains(self) -> Gains:
-        c = self.controller
-        over = {k: getattr(c, k) for k in GAIN_FIELDS if getattr(c, k) != {}}
-        return _validated(lambda: gains(c.gains, **over), "controller")
-
-    def switching(self) -> str:
-        return self.controller.resolved_switching()
+    def controller_spec(self):
+        return get_controller(self.controller.name)
 
     def case_list(self) -> list[Case]:
         return list(self.cases) or [Case(name=self.name)]
@@ -207,6 +214,13 @@ def apply_overrides(data: dict, sets: list[str]) -> dict:
 
 def validate(data: dict, label: str = "scenario") -> Scenario:
     """A Scenario from raw data, every error one line naming the field."""
+    ctrl = data.get("controller")
+    if isinstance(ctrl, dict):
+        name = ctrl.get("name", "asmc")
+        if not isinstance(name, str) or name not in CONTROLLERS:
+            raise QuadsmcError(f"controller.name = {name!r}: unknown; allowed: "
+                               f"{', '.join(CONTROLLERS)}")
+        data = {**data, "controller": {"name": name, **ctrl}}
     try:
         sc = Scenario(**data)
     except ValidationError as err:
@@ -216,9 +230,6 @@ def validate(data: dict, label: str = "scenario") -> Scenario:
     if sc.params.preset not in AIRFRAME_PRESETS:
         raise QuadsmcError(f"params.preset = {sc.params.preset!r}: unknown; allowed: "
                            f"{', '.join(AIRFRAME_PRESETS)}")
-    if sc.controller.gains not in GAIN_PRESETS:
-        raise QuadsmcError(f"controller.gains = {sc.controller.gains!r}: unknown; allowed: "
-                           f"{', '.join(GAIN_PRESETS)}")
     # resolve everything once so that bad numbers fail before any run
     for case in sc.case_list():
         sc.airframe(case.plant)
@@ -226,8 +237,11 @@ def validate(data: dict, label: str = "scenario") -> Scenario:
             _validated(lambda: StepDisturbance(**{**(sc.disturbance or StepDisturbance()
                                                      ).model_dump(), **case.disturbance}),
                        f"cases.{case.name}.disturbance")
-    sc.controller_model()
-    sc.gains()
+    model = sc.controller_model()
+    try:
+        sc.controller_spec().pack(sc.controller, model)
+    except ValidationError as err:
+        raise QuadsmcError(one_line(err, "controller")) from None
     return sc
 
 

@@ -1,13 +1,10 @@
-"""Kernel configuration and log layouts."""
+"""Kernel configuration, status codes and the common log columns."""
 
-from ..state import CHANNELS
+from ..control.base import N_OUT
 
 # integer configuration per vehicle
-(CFG_MODEL, CFG_ACTUATOR, CFG_GROUND, CFG_CTRL, CFG_LAW, CFG_SWITCH, CFG_SATURATE,
- CFG_ALLOC) = range(8)
-N_CFG = 8
-ACT_IDEAL, ACT_ROTORS = 0, 1
-ACTUATOR_CODES = {"ideal": ACT_IDEAL, "rotors": ACT_ROTORS}
+CFG_MODEL, CFG_ACTUATOR, CFG_GROUND, CFG_SATURATE, CFG_ALLOC = range(5)
+N_CFG = 5
 
 # run status
 FINISHED, DIVERGED, LEFT_ENVELOPE = 0, 1, 2
@@ -17,15 +14,19 @@ STATUS_NAMES = {FINISHED: "finished", DIVERGED: "diverged", LEFT_ENVELOPE: "left
 E_MAX_TILT, E_MAX_POS, E_MAX_VEL = range(3)
 N_ENV = 3
 
-# log columns
-COLUMNS = (
-    ("t", "x", "y", "z", "phi", "theta", "psi", "dx", "dy", "dz", "dphi", "dtheta", "dpsi",
-     "U1", "U2", "U3", "U4", "w1", "w2", "w3", "w4",
-     "x_ref", "y_ref", "z_ref", "phi_ref", "theta_ref", "psi_ref")
-    + tuple(f"gamma_{c}" for c in CHANNELS)
-    + tuple(f"s_{c}" for c in CHANNELS)
-    + ("U1_applied", "U2_applied", "U3_applied", "U4_applied", "ax_cmd", "ay_cmd", "m_hat",
-       "saturated")
+#: the columns every flight logs; the controller's info columns follow
+COMMON_COLUMNS = (
+    "t", "x", "y", "z", "phi", "theta", "psi", "dx", "dy", "dz", "dphi", "dtheta", "dpsi",
+    "U1", "U2", "U3", "U4", "w1", "w2", "w3", "w4",
+    "x_ref", "y_ref", "z_ref", "phi_ref", "theta_ref", "psi_ref",
+    "U1_applied", "U2_applied", "U3_applied", "U4_applied", "saturated",
 )
-N_COL = len(COLUMNS)
-COL = {name: i for i, name in enumerate(COLUMNS)}
+N_COMMON = len(COMMON_COLUMNS)
+COMMON = {name: i for i, name in enumerate(COMMON_COLUMNS)}
+L_INFO = N_COMMON               # first info column
+assert N_OUT == 6
+
+
+def columns(spec) -> tuple[str, ...]:
+    """A flight's log columns: the common ones, then ``spec``'s info."""
+    return COMMON_COLUMNS + spec.info.columns()

@@ -1,23 +1,27 @@
-"""From a scenario to typed results: build the kernel's arrays, run, unpack."""
+"""Arrays in, arrays out: a batch of flights for the compiled kernel.
+
+``sim`` knows nothing of scenario files: a :class:`Batch` holds the kernel's
+arrays and the controller's registry name (``scenarios.build`` makes one from
+a Scenario).  Every per-vehicle state goes in and comes out
+(:class:`BatchRun`), so a flight can be continued where it stopped
+(:meth:`Batch.resume`).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
 
-from ..control.layout import N_C
-from ..disturbance import NO_DISTURBANCE, N_DIST, StepDisturbance
+from ..control.registry import KERNEL_INDEX, get
 from ..errors import QuadsmcError
-from ..params import N_AIRFRAME
+from ..estimators import ESTIMATOR_INDEX, ESTIMATORS
 from ..reference import N_REF
-from ..scenarios.schema import Scenario
-from ..state import MODEL_CODES, NX, pack
 from .kernel import simulate_batch
-from .layout import (ACTUATOR_CODES, CFG_ACTUATOR, CFG_ALLOC, CFG_CTRL, CFG_GROUND, CFG_LAW,
-                     CFG_MODEL, CFG_SATURATE, CFG_SWITCH, COLUMNS, N_CFG, N_COL, N_ENV,
-                     STATUS_NAMES)
+from .layout import STATUS_NAMES, columns
+from .sensor import STATE as SENSOR_STATE
 
 
 @dataclass(frozen=True)
@@ -26,9 +30,9 @@ class SimResult:
 
     case: str
     status: str                 # finished | diverged | left-envelope
-    data: pd.DataFrame          # columns of sim.layout.COLUMNS, valid rows only
+    data: pd.DataFrame          # columns of sim.layout.columns(spec), valid rows only
     seed: int
-    scenario: Scenario = field(repr=False)
+    scenario: Any = field(repr=False)
     plant: dict = field(default_factory=dict)
 
     @property
@@ -38,25 +42,50 @@ class SimResult:
 
 @dataclass
 class Batch:
-    """The kernel's inputs for a list of flights."""
+    """The kernel's inputs for a list of flights with one controller."""
 
     names: list[str]
-    x0: np.ndarray
-    P: np.ndarray
-    C: np.ndarray
-    R: np.ndarray
-    D: np.ndarray
-    cfg: np.ndarray
-    env: np.ndarray
+    controller: str             # registry name
+    x0: np.ndarray              # plant states (n, NX)
+    P: np.ndarray               # airframes (n, N_AIRFRAME)
+    C: np.ndarray               # controller parameters (n, spec.params.size)
+    S: np.ndarray               # sensor parameters (n, sensor.PARAMS.size)
+    R: np.ndarray               # references (n, N_REF)
+    D: np.ndarray               # disturbances (n, N_DIST)
+    cfg: np.ndarray             # integer configuration (n, N_CFG)
+    env: np.ndarray             # flight envelope (N_ENV,)
     dt: float
     n_steps: int
     ctrl_every: int
     log_every: int
+    estimator: str = "none"
+    E: np.ndarray | None = None       # estimator parameters (n, est.params.size)
+    cs0: np.ndarray | None = None     # controller states (n, spec.state.size); None: zeros
+    ss0: np.ndarray | None = None     # sensor states; None: zeros
+    es0: np.ndarray | None = None     # estimator states; None: zeros
+    sat0: np.ndarray | None = None    # actuator saturation flags; None: zeros
+    t0: float = 0.0
 
-    PER_VEHICLE = ("x0", "P", "C", "R", "D", "cfg")
+    PER_VEHICLE = ("x0", "P", "C", "S", "R", "D", "cfg", "E", "cs0", "ss0", "es0", "sat0")
+
+    def __post_init__(self) -> None:
+        n = self.x0.shape[0]
+        spec, est = get(self.controller), ESTIMATORS[self.estimator]
+        zeros = {"E": est.params.size, "cs0": spec.state.size,
+                 "ss0": SENSOR_STATE.size, "es0": est.state.size, "sat0": None}
+        for k, width in zeros.items():
+            if getattr(self, k) is None:
+                setattr(self, k, np.zeros(n) if width is None else np.zeros((n, width)))
+        if self.C.shape[1] != spec.params.size:
+            raise QuadsmcError(f"batch: controller {self.controller!r} takes "
+                               f"{spec.params.size} parameters, got {self.C.shape[1]}")
 
     def __len__(self) -> int:
         return self.x0.shape[0]
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return columns(get(self.controller))
 
     def take(self, idx) -> "Batch":
         """The vehicles ``idx`` (an index array or slice) as a new batch."""
@@ -66,89 +95,78 @@ class Batch:
 
     @staticmethod
     def concat(batches: list["Batch"]) -> "Batch":
-        """One batch of several with the same timing (dt, steps, rates)."""
+        """One batch of several with the same controller and timing."""
         first = batches[0]
         for b in batches[1:]:
-            if (b.dt, b.n_steps, b.ctrl_every, b.log_every) != (
-                    first.dt, first.n_steps, first.ctrl_every, first.log_every):
+            if (b.dt, b.n_steps, b.ctrl_every, b.log_every, b.t0) != (
+                    first.dt, first.n_steps, first.ctrl_every, first.log_every, first.t0):
                 raise QuadsmcError("batches to concatenate need the same dt, duration, "
                                    "control rate and log rate")
+            if (b.controller, b.estimator) != (first.controller, first.estimator):
+                raise QuadsmcError(f"batches to concatenate need one controller: "
+                                   f"{first.controller!r} and {b.controller!r}")
         parts = {k: np.concatenate([getattr(b, k) for b in batches]) for k in Batch.PER_VEHICLE}
         return replace(first, names=[n for b in batches for n in b.names], **parts)
 
-
-def _steps(sc: Scenario) -> tuple[int, int, int]:
-    n_steps = int(round(sc.duration / sc.dt))
-    rate = sc.setting("control_rate")
-    ctrl_every = 1 if rate == 0 else max(1, int(round(1.0 / (rate * sc.dt))))
-    if rate and abs(ctrl_every * sc.dt * rate - 1.0) > 1e-6:
-        raise QuadsmcError(f"control_rate = {rate}: 1/control_rate must be a multiple of "
-                           f"dt = {sc.dt}")
-    log_every = 1 if not sc.log_dt else max(1, int(round(sc.log_dt / sc.dt)))
-    return n_steps, ctrl_every, log_every
+    def resume(self, run: "BatchRun", n_steps: int) -> "Batch":
+        """The continuation of ``run`` (a run of this batch) for ``n_steps``
+        more steps: every state where it stopped, the clock where it was."""
+        return replace(self, x0=run.x, cs0=run.cs, ss0=run.ss, es0=run.es, sat0=run.sat,
+                       t0=self.t0 + self.n_steps * self.dt, n_steps=n_steps)
 
 
-def initial_state(sc: Scenario) -> np.ndarray:
-    model = sc.setting("model")
-    try:
-        return pack(model, **sc.initial)
-    except ValueError as err:
-        raise QuadsmcError(f"initial: {err}") from None
+class BatchRun(NamedTuple):
+    """What a kernel run gives back: the log, status and valid rows per
+    vehicle, and every final state."""
+
+    log: np.ndarray
+    status: np.ndarray
+    n_valid: np.ndarray
+    x: np.ndarray
+    cs: np.ndarray
+    ss: np.ndarray
+    es: np.ndarray
+    sat: np.ndarray
 
 
-def build_batch(sc: Scenario) -> Batch:
-    cases = sc.case_list()
-    n = len(cases)
-    n_steps, ctrl_every, log_every = _steps(sc)
-    ctrl = sc.controller.config()
-    kind, law, sw, alloc = ctrl.codes()
-    C1 = ctrl.to_array(sc.controller_model(), sc.gains(), seed=sc.seed)
-    cfg = np.zeros((n, N_CFG), dtype=np.int64)
-    cfg[:, CFG_MODEL] = MODEL_CODES[sc.setting("model")]
-    cfg[:, CFG_ACTUATOR] = ACTUATOR_CODES[sc.setting("actuator")]
-    cfg[:, CFG_GROUND] = int(sc.setting("ground"))
-    cfg[:, CFG_CTRL], cfg[:, CFG_LAW], cfg[:, CFG_SWITCH] = kind, law, sw
-    cfg[:, CFG_SATURATE] = int(sc.saturate)
-    cfg[:, CFG_ALLOC] = alloc
-    P = np.zeros((n, N_AIRFRAME))
-    D = np.zeros((n, N_DIST))
-    base_d = sc.disturbance or NO_DISTURBANCE
-    for i, case in enumerate(cases):
-        P[i] = sc.airframe(case.plant).to_array()
-        d = base_d if case.disturbance is None else StepDisturbance(
-            **{**(sc.disturbance or StepDisturbance()).model_dump(), **case.disturbance})
-        D[i] = d.to_array()
-    x0 = np.tile(initial_state(sc), (n, 1))
-    env = np.array([sc.envelope.max_tilt, sc.envelope.max_pos, sc.envelope.max_vel])
-    assert env.shape == (N_ENV,) and x0.shape[1] == NX
-    return Batch([c.name for c in cases], x0, P, np.tile(C1, (n, 1)),
-                 np.tile(sc.reference.to_array(), (n, 1)), D, cfg, env,
-                 sc.dt, n_steps, ctrl_every, log_every)
+def log_shape(b: Batch, log: bool = True) -> tuple[int, int, int]:
+    """(vehicles, rows, columns) of the log a run of ``b`` allocates."""
+    n_log = b.n_steps // b.log_every + 1 if (b.log_every > 0 and log) else 0
+    return len(b), n_log, len(b.columns)
+
+
+def run_batch_full(b: Batch, reference: bool = False, log: bool = True) -> BatchRun:
+    """Run the kernel (or, with ``reference``, its plain-Python twin) on ``b``.
+
+    log[i, :n_valid[i]] are vehicle i's valid rows (``log=False``: no rows
+    are kept, n_valid counts them)."""
+    rows = np.full(log_shape(b, log), np.nan)
+    n = len(b)
+    status = np.zeros(n, dtype=np.int64)
+    n_valid = np.zeros(n, dtype=np.int64)
+    x, cs, ss, es, sat = (np.array(a, dtype=np.float64) for a in (b.x0, b.cs0, b.ss0, b.es0,
+                                                                   b.sat0))
+    fn = simulate_batch.py_func if reference else simulate_batch
+    assert b.R.shape[1] == N_REF
+    fn(KERNEL_INDEX[b.controller], ESTIMATOR_INDEX[b.estimator], x, cs, ss, es, sat,
+       b.P, b.C, b.S, b.E, b.R, b.D, b.cfg, b.env, float(b.t0), b.dt, b.n_steps,
+       b.ctrl_every, b.log_every, rows, status, n_valid)
+    return BatchRun(rows, status, n_valid, x, cs, ss, es, sat)
 
 
 def run_batch(b: Batch, reference: bool = False, log: bool = True):
-    """Run the kernel (or, with ``reference``, its plain-Python twin).
-
-    Returns ``(log, status, n_valid)``: log[i, :n_valid[i]] are vehicle i's
-    valid rows (``log=False``: no rows are kept, n_valid counts them)."""
-    n = b.x0.shape[0]
-    n_log = b.n_steps // b.log_every + 1 if (b.log_every > 0 and log) else 0
-    rows = np.full((n, n_log, N_COL), np.nan)
-    status = np.zeros(n, dtype=np.int64)
-    n_valid = np.zeros(n, dtype=np.int64)
-    fn = simulate_batch.py_func if reference else simulate_batch
-    assert b.C.shape[1] == N_C and b.R.shape[1] == N_REF
-    fn(b.x0, b.P, b.C, b.R, b.D, b.cfg, b.env, b.dt, b.n_steps, b.ctrl_every, b.log_every,
-       rows, status, n_valid)
-    return rows, status, n_valid
+    """``(log, status, n_valid)`` of :func:`run_batch_full`."""
+    r = run_batch_full(b, reference=reference, log=log)
+    return r.log, r.status, r.n_valid
 
 
-def simulate(sc: Scenario, reference: bool = False) -> list[SimResult]:
-    """Every case of a scenario as one batch; one result per case."""
-    b = build_batch(sc)
-    log, status, n_valid = run_batch(b, reference=reference)
+def results(b: Batch, run: BatchRun, seed: int = 0, scenario=None,
+            plants: list[dict] | None = None) -> list[SimResult]:
+    """One typed result per vehicle of a run."""
+    cols = list(b.columns)
     out = []
-    for i, (name, case) in enumerate(zip(b.names, sc.case_list())):
-        df = pd.DataFrame(log[i, :n_valid[i]], columns=list(COLUMNS))
-        out.append(SimResult(name, STATUS_NAMES[int(status[i])], df, sc.seed, sc, dict(case.plant)))
+    for i, name in enumerate(b.names):
+        df = pd.DataFrame(run.log[i, :run.n_valid[i]], columns=cols)
+        out.append(SimResult(name, STATUS_NAMES[int(run.status[i])], df, seed, scenario,
+                             dict(plants[i]) if plants else {}))
     return out

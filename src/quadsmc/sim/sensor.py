@@ -11,10 +11,18 @@ from __future__ import annotations
 
 import math
 
-from ..control.layout import C_DELAY, C_NOISE, C_SEED, MAX_DELAY, S_RNG
-from ..jit import jitable
+from ..jit import Layout, jitable
 
 _M = 2147483647
+MAX_DELAY = 32                 # measurement delay buffer [control periods]
+
+#: sensor parameters: noise std (angle [rad], rate [rad/s], position [m],
+#: velocity [m/s]), delay [control periods], noise seed
+PARAMS = Layout(("noise", ("angle", "rate", "pos", "vel")), ("delay", 1), ("seed", 1))
+SP_NOISE, SP_DELAY, SP_SEED = PARAMS.starts("noise", "delay", "seed")
+#: sensor state: generator state, control updates so far, the delay buffer
+STATE = Layout(("rng", 1), ("k", 1), ("buffer", MAX_DELAY * 12))
+SS_RNG, SS_K, SS_BUF = STATE.starts("rng", "k", "buffer")
 
 
 @jitable
@@ -33,29 +41,32 @@ def normal_pair(state):
 
 
 @jitable
-def sense(obs, C, cs, buf, k_ctrl, meas):
-    """``meas`` = obs delayed by C[C_DELAY] control periods, plus noise of std
-    C[C_NOISE:+4] (angle, rate, position, velocity) on the thesis-order slots."""
-    delay = int(C[C_DELAY])
+def sense(obs, S, ss, meas):
+    """``meas`` = obs delayed by S[SP_DELAY] control periods, plus noise of
+    std S[SP_NOISE:+4] (angle, rate, position, velocity) on the thesis-order
+    slots; advances the sensor state ``ss`` (one call per control update)."""
+    delay = int(S[SP_DELAY])
+    k_ctrl = int(ss[SS_K])
+    ss[SS_K] = k_ctrl + 1
     if delay == 0:
         for i in range(12):
             meas[i] = obs[i]
     else:
-        slot = k_ctrl % MAX_DELAY
+        slot = SS_BUF + (k_ctrl % MAX_DELAY) * 12
         for i in range(12):
-            buf[slot, i] = obs[i]
-        src = (k_ctrl - delay if k_ctrl >= delay else 0) % MAX_DELAY
+            ss[slot + i] = obs[i]
+        src = SS_BUF + ((k_ctrl - delay if k_ctrl >= delay else 0) % MAX_DELAY) * 12
         for i in range(12):
-            meas[i] = buf[src, i]
-    if C[C_NOISE] + C[C_NOISE + 1] + C[C_NOISE + 2] + C[C_NOISE + 3] <= 0.0:
+            meas[i] = ss[src + i]
+    if S[SP_NOISE] + S[SP_NOISE + 1] + S[SP_NOISE + 2] + S[SP_NOISE + 3] <= 0.0:
         return
-    state = cs[S_RNG]
+    state = ss[SS_RNG]
     if state == 0.0:
-        state = 1.0 + float((int(C[C_SEED]) * 7919 + 12345) % (_M - 2))
+        state = 1.0 + float((int(S[SP_SEED]) * 7919 + 12345) % (_M - 2))
     for i in range(0, 12, 2):
         state, n1, n2 = normal_pair(state)
         # slots i (angle or position) and i + 1 (its rate)
-        lo = C_NOISE if i < 6 else C_NOISE + 2
-        meas[i] += C[lo] * n1
-        meas[i + 1] += C[lo + 1] * n2
-    cs[S_RNG] = state
+        lo = SP_NOISE if i < 6 else SP_NOISE + 2
+        meas[i] += S[lo] * n1
+        meas[i + 1] += S[lo + 1] * n2
+    ss[SS_RNG] = state

@@ -12,7 +12,7 @@ from rich.progress import Progress
 from ..io import atomic_dir, write_json
 from .run import case_summary
 from ..scenarios import load
-from ..sim.runner import simulate
+from ..scenarios.build import simulate
 from ..report.claims import claims_section, evaluate_claims
 
 THESIS_SCENARIOS = (

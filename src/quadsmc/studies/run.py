@@ -12,7 +12,8 @@ from .common import toml_value
 from ..io import atomic_dir, on_out, refuse_cwd, write_csv, write_json
 from ..metrics import flight_metrics
 from ..scenarios.schema import Scenario, load
-from ..sim.runner import SimResult, simulate
+from ..scenarios.build import simulate
+from ..sim.runner import SimResult
 
 
 def case_summary(r: SimResult) -> dict:
@@ -22,7 +23,7 @@ def case_summary(r: SimResult) -> dict:
     peaks.update({f"{c}_min": float(d[c].min()) if len(d) else None for c in ("U1", "U2", "U3", "U4")})
     return {"scenario": sc.name, "case": r.case, "mode": sc.mode, "model": sc.setting("model"),
             "actuator": sc.setting("actuator"), "controller": sc.controller.name,
-            "adaptive_law": sc.controller.adaptive_law if sc.controller.name == "asmc" else "fixed",
+            "adaptive_law": sc.controller.summary()["adaptive_law"] or "none",
             "status": r.status, "t_end": r.t_end, "duration": sc.duration, "seed": r.seed,
             "plant": r.plant, "t_from": sc.metrics.t_from, "band": sc.metrics.band,
             "peaks": peaks,

@@ -220,8 +220,8 @@ class Plan:
 def metric_columns() -> tuple[str, ...]:
     """The flattened metric columns, in order (from flight_metrics itself)."""
     from ..metrics import flight_metrics
-    from ..sim.layout import COLUMNS
-    df = pd.DataFrame(np.zeros((3, len(COLUMNS))), columns=list(COLUMNS))
+    from ..sim.layout import COMMON_COLUMNS
+    df = pd.DataFrame(np.zeros((3, len(COMMON_COLUMNS))), columns=list(COMMON_COLUMNS))
     df["t"] = [0.0, 1.0, 2.0]
     cols = [f"{ch}_{k}" for ch, m in flight_metrics(df).items() for k in m]
     return tuple(cols) + ("pos_max_error",)
@@ -236,7 +236,8 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
     """Parse and check everything, and resolve every case's kernel inputs."""
     from ..disturbance import StepDisturbance
     from ..scenarios.schema import apply_overrides, load, validate
-    from ..sim.runner import Batch, build_batch
+    from ..scenarios.build import build_batch
+    from ..sim.runner import Batch
 
     axes = parse_grid(list(grid or []))
     if monte_carlo < 0:
@@ -387,12 +388,12 @@ def chunk_batch(plan: Plan, idx: np.ndarray):
 def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
     """Run the cases ``idx``; their parameter rows with status and metrics."""
     from ..metrics import flight_metrics
-    from ..sim.layout import COLUMNS, STATUS_NAMES
+    from ..sim.layout import STATUS_NAMES
     from ..sim.runner import run_batch
 
     b = chunk_batch(plan, idx)
     rows, status, n_valid = run_batch(b, log=True)
-    cols = list(COLUMNS)
+    cols = list(b.columns)
     out = {c: np.full(len(idx), np.nan) for c in plan.metric_columns}
     out["t_end"] = np.zeros(len(idx))
     st = []
@@ -468,8 +469,6 @@ def run_sweep(plan: Plan, out: Path | None = None, chunk: int = DEFAULT_CHUNK,
 
     ``progress(advance, total)`` is called once with the number of cases
     found finished in earlier parts, then after every chunk with its size."""
-    from ..sim.layout import COLUMNS
-
     t_start = time.perf_counter()
     if metric not in map_metrics(plan):
         raise QuadsmcError(f"--metric {metric!r}: unknown; allowed: "
@@ -493,7 +492,7 @@ def run_sweep(plan: Plan, out: Path | None = None, chunk: int = DEFAULT_CHUNK,
     # chunks: at most `chunk` vehicles and LOG_BUDGET bytes of log, balanced
     b0 = plan.combo_batch
     n_log = b0.n_steps // b0.log_every + 1
-    cap = max(1, min(chunk, LOG_BUDGET // (n_log * len(COLUMNS) * 8)))
+    cap = max(1, min(chunk, LOG_BUDGET // (n_log * len(b0.columns) * 8)))
     n_chunks = -(-len(todo) // cap) if len(todo) else 0
     t_sim = 0.0
     for k in range(n_chunks):

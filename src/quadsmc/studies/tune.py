@@ -160,24 +160,25 @@ def _split(items: list[str] | str | None) -> list[str]:
     return [p.strip() for it in items for p in it.split(",") if p.strip()]
 
 
-def parse_params(items: list[str] | str) -> list[Param]:
-    """``lam.z,kp.att,beta`` as parameters (their slots of C)."""
-    from ..control.layout import (C_BETA, C_DEAD, C_EPS, C_GAMMA0, C_GMAX, C_K, C_KI,
-                                 C_KP, C_LAM, C_SIGMA)
-    from ..params import GAIN_FIELDS
+def parse_params(items: list[str] | str | None, spec) -> list[Param]:
+    """``lam.z,kp.att,beta`` as parameters: their slots of the parameter vector
+    of controller ``spec`` (by name, from its layout).  Nothing named: every
+    channel of the gain blocks the controller declares tunable."""
     from ..state import CHANNELS
-    offsets = {"lam": C_LAM, "beta": C_BETA, "K": C_K, "eps": C_EPS, "gamma0": C_GAMMA0,
-               "gamma_max": C_GMAX, "kp": C_KP, "ki": C_KI, "sigma": C_SIGMA, "dead": C_DEAD}
-    assert set(offsets) == set(GAIN_FIELDS)
+    blocks = [k for k, sfx in spec.params.suffixes.items() if sfx == tuple(CHANNELS)]
+    offsets = {k: spec.params.offset(k) for k in blocks}
+    if not _split(items):
+        if not spec.tunable:
+            raise QuadsmcError(f"controller {spec.name}: declares no tunable gains; name "
+                               f"them with --params")
+        items = list(spec.tunable)
     names = _split(items)
-    if not names:
-        raise QuadsmcError("--params: name at least one gain, e.g. lam.z,kp.att,ki.xy")
     out, used = [], {}
     for name in names:
         fld, _, ch = name.partition(".")
         if fld not in offsets:
             raise QuadsmcError(f"--params {name}: unknown gain {fld!r}; allowed: "
-                               f"{', '.join(GAIN_FIELDS)}")
+                               f"{', '.join(offsets)}")
         if ch in ("", "all"):
             chans = tuple(CHANNELS)
         elif ch in GROUPS:
@@ -264,7 +265,8 @@ def plan_tune(scenarios: list[str], params: list[str] | str, bounds: list[str] |
               sets: list[str] | None = None, mode: str | None = None) -> TunePlan:
     """Parse and check everything; resolve every flight's kernel inputs."""
     from ..scenarios.schema import load, validate
-    from ..sim.runner import Batch, build_batch
+    from ..scenarios.build import build_batch
+    from ..sim.runner import Batch
     from .common import SWEEP_LOG_DT, source_hash, timing
 
     if algorithm not in ALGORITHMS:
@@ -282,7 +284,6 @@ def plan_tune(scenarios: list[str], params: list[str] | str, bounds: list[str] |
     weights.check()
     if not scenarios:
         raise QuadsmcError("name at least one scenario")
-    plist = parse_params(params)
     sets = list(sets or [])
     if controller is not None:
         sets = sets + [f"controller.name={json.dumps(controller)}"]
@@ -314,12 +315,12 @@ def plan_tune(scenarios: list[str], params: list[str] | str, bounds: list[str] |
     first = resolved[0].controller
     for spec, sc in zip(scenarios, resolved):
         c = sc.controller
-        if (c.name, c.gains) != (first.name, first.gains):
-            raise QuadsmcError(f"scenario {spec!r}: controller {c.name} with gains {c.gains}, "
-                               f"the first {first.name} with gains {first.gains}; one tune "
-                               f"tunes one controller (--controller NAME picks it)")
-    if first.name == "openloop":
-        raise QuadsmcError("controller openloop: has no gains to tune")
+        if (c.name, getattr(c, "gains", None)) != (first.name, getattr(first, "gains", None)):
+            raise QuadsmcError(f"scenario {spec!r}: controller {c.name} with gains "
+                               f"{getattr(c, 'gains', None)}, the first {first.name} with gains "
+                               f"{getattr(first, 'gains', None)}; one tune tunes one controller "
+                               f"(--controller NAME picks it)")
+    plist = parse_params(params, resolved[0].controller_spec())
 
     # start values: the first flight's; clip them into the bounds for the search
     C0 = batches[0].C[0]
@@ -359,7 +360,9 @@ def _controller_table(ctrl, sets: list[str], params: list[Param]) -> dict:
     """The gains file's [controller] table before the tuned entries: the
     controller's name and preset, and the ``controller.*`` overrides given."""
     from ..scenarios.schema import apply_overrides
-    table = {"name": ctrl.name, "gains": ctrl.gains}
+    table = {"name": ctrl.name}
+    if getattr(ctrl, "gains", None) is not None:
+        table["gains"] = ctrl.gains
     given = apply_overrides({}, [s for s in sets if s.split("=", 1)[0].strip()
                                  .startswith("controller.")]).get("controller", {})
     table.update({k: v for k, v in given.items() if k not in ("name", "gains")})
@@ -396,7 +399,7 @@ def flight_terms(rows: np.ndarray, n_valid: np.ndarray, t_from: np.ndarray) -> d
     """The cost terms of each flight of a kernel log (vectorised
     :mod:`quadsmc.metrics`): ITAE of x, y, z, psi; chattering and effort of U2..U4
     from ``t_from``; z overshoot; t_end.  ``nan`` where a window is empty."""
-    from ..sim.layout import COL
+    from ..sim.layout import COMMON as COL
     n, L, _ = rows.shape
     k = np.arange(L)[None, :]
     t = rows[:, :, COL["t"]]
@@ -468,7 +471,6 @@ def evaluate(plan: TunePlan, gains: np.ndarray | None) -> dict:
     """Fly every candidate (rows of ``gains``; None: the scenarios' own gains
     once) on every flight.  Returns per-flight arrays of shape
     (candidates, flights): the terms of :func:`combine`, ``status``, ``t_end``."""
-    from ..sim.layout import COLUMNS
     from ..sim.runner import run_batch
     from .common import LOG_BUDGET
 
@@ -483,7 +485,7 @@ def evaluate(plan: TunePlan, gains: np.ndarray | None) -> dict:
     for g in plan.groups:
         S = len(g.batch)
         n_log = g.batch.n_steps // g.batch.log_every + 1
-        per_cand = S * n_log * len(COLUMNS) * 8
+        per_cand = S * n_log * len(g.batch.columns) * 8
         cap = max(1, min(n_cand, LOG_BUDGET // max(per_cand, 1)))
         fl = np.asarray(g.flights)
         for c0 in range(0, n_cand, cap):

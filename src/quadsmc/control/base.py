@@ -1,0 +1,93 @@
+"""The controller contract.
+
+A controller is one module that declares a :class:`ControllerSpec`:
+
+* ``name`` and a one-line ``description``;
+* ``params_model``: its pydantic parameter model (gains included), whose
+  field ``name`` is ``Literal[<name>]`` (the scenario schema's
+  ``[controller]`` table is the union of these models, discriminated by
+  ``name``), with units in the field descriptions and named ``presets``;
+* three :class:`~quadsmc.jit.Layout` s: ``params`` (the flat parameter
+  vector C), ``state`` (the controller state, passed in and out), ``info``
+  (what it logs beside the common columns, one column per slot);
+* ``pack(params, airframe) -> C``: the offline part (presets resolved, a
+  Riccati solve, ...), from the parameter model and the airframe the
+  controller believes;
+* ``step``: one jitable control update with the signature of
+  :func:`step_signature`.
+
+The kernel knows nothing else of a controller: it calls
+:func:`quadsmc.control.registry.control_step` with the registry index, which
+compiles only the one controller a run flies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from pydantic import BaseModel
+
+from ..jit import Layout
+
+#: the common head of the controller output vector: U1 [N], U2..U4 [N m],
+#: and the roll and pitch the controller steers to [rad] (logged as
+#: phi_ref, theta_ref; 0 for a controller without an attitude target)
+OUT_U, OUT_PHI_REF, OUT_THETA_REF = 0, 4, 5
+N_OUT = 6
+
+
+def step_signature(t, dtc, meas, Om, dhat, sat, R, C, cs, out):
+    """The contract of ``ControllerSpec.step`` (documentation only).
+
+    Parameters
+    ----------
+    t : float
+        Time of the update [s].
+    dtc : float
+        Control period [s] (zero-order hold until the next update).
+    meas : ndarray (12,)
+        What the controller sees, thesis order (3.34): angles, Euler-angle
+        rates, world position, world velocity (after the sensor and delay).
+    Om : float
+        Net rotor speed w2 + w4 - w1 - w3 [rad/s] (gyroscopic term).
+    dhat : ndarray (4,)
+        The estimator stage's disturbance estimate on the roll, pitch, yaw and
+        z accelerations (zeros with no estimator).
+    sat : bool
+        Whether the actuator could not apply the previous command.
+    R : ndarray
+        The reference vector (:mod:`quadsmc.reference`).
+    C : ndarray
+        The controller's parameter vector (``params`` layout, from ``pack``).
+    cs : ndarray
+        The controller state (``state`` layout), advanced in place; all
+        zeros before the first update.
+    out : ndarray (N_OUT + info.size,)
+        Written: U1..U4, phi_ref, theta_ref, then the info slots.
+    """
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """What a controller declares (see the module docstring)."""
+
+    name: str
+    description: str
+    params_model: type[BaseModel]
+    params: Layout
+    state: Layout
+    info: Layout
+    pack: Callable[[BaseModel, object], np.ndarray]
+    step: Callable
+    #: gain blocks of ``params`` that ``quadsmc tune`` tunes without --params
+    tunable: tuple[str, ...] = ()
+    #: named parameter presets (documentation; the model resolves them)
+    presets: dict[str, str] = field(default_factory=dict)
+
+    def info_columns(self) -> tuple[str, ...]:
+        return self.info.columns()
+
+    def out_size(self) -> int:
+        return N_OUT + self.info.size

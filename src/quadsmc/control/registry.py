@@ -1,0 +1,52 @@
+"""The controller registry and the one compiled dispatch.
+
+Adding a controller: one module declaring a :class:`~.base.ControllerSpec`
+and one line in ``_SPECS`` below (docs/adding-a-controller.md).  Controllers
+that share a ``step`` share one compiled specialisation of the kernel.
+"""
+
+from __future__ import annotations
+
+from ..errors import UNION_TAGS, QuadsmcError
+from ..jit import literal_dispatch
+from . import openloop, smc
+from .base import ControllerSpec
+
+_SPECS: tuple[ControllerSpec, ...] = (
+    openloop.SPEC,
+    smc.ASMC,
+    smc.SMC,
+    smc.ASMC_PHYSICAL,
+)
+
+#: name -> spec, in registry order
+CONTROLLERS: dict[str, ControllerSpec] = {s.name: s for s in _SPECS}
+assert len(CONTROLLERS) == len(_SPECS), "controller names must be unique"
+UNION_TAGS.update(CONTROLLERS)
+
+#: the distinct step functions; a controller's kernel index is its step's place
+_STEPS: tuple = tuple(dict.fromkeys(s.step for s in _SPECS))
+KERNEL_INDEX: dict[str, int] = {s.name: _STEPS.index(s.step) for s in _SPECS}
+
+#: control_step(kind, t, dtc, meas, Om, dhat, sat, R, C, cs, out): the step of
+#: kernel index ``kind`` (a compile-time literal in the kernel)
+control_step = literal_dispatch(_STEPS, "The control step of kernel index ``kind``.")
+
+
+def get(name: str) -> ControllerSpec:
+    """The spec of controller ``name`` (a one-line error naming the allowed)."""
+    try:
+        return CONTROLLERS[name]
+    except KeyError:
+        raise QuadsmcError(f"controller.name = {name!r}: unknown; allowed: "
+                           f"{', '.join(CONTROLLERS)}") from None
+
+
+def params_union():
+    """The ``[controller]`` table's type: the parameter models of every
+    registered controller, discriminated by ``name``."""
+    from typing import Annotated, Union
+
+    from pydantic import Field
+    models = tuple(s.params_model for s in _SPECS)
+    return Annotated[Union[models], Field(discriminator="name")]  # noqa: UP007

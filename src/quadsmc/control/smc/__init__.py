@@ -1,0 +1,29 @@
+"""The sliding-mode family: the thesis's ASMC, classical SMC and the
+physical-flight ASMC share one law (:mod:`.law`, as stages) and one layout
+(:mod:`.layout`); they differ in their parameter models (:mod:`.config`)."""
+
+from ..base import ControllerSpec
+from .config import (ClassicalSMC, PhysicalASMC, SlidingModeParams, ThesisASMC,
+                     pack_sliding_mode)
+from .layout import INFO, PARAMS, STATE
+from .law import sliding_mode_step
+
+
+def _spec(name: str, description: str, model, tunable, presets) -> ControllerSpec:
+    return ControllerSpec(name=name, description=description, params_model=model,
+                          params=PARAMS, state=STATE, info=INFO, pack=pack_sliding_mode,
+                          step=sliding_mode_step, tunable=tunable, presets=presets)
+
+
+ASMC = _spec("asmc", "the thesis's adaptive sliding mode controller (ch. 4, Appendix B)",
+             ThesisASMC, ("lam", "beta"),
+             {"gains": "thesis-table-5.2 (Table 5.2)"})
+SMC = _spec("smc", "classical sliding mode control, fixed switching gain K (4.8)",
+            ClassicalSMC, ("lam", "K"), {"gains": "thesis-table-5.2 (Table 5.2)"})
+ASMC_PHYSICAL = _spec("asmc-physical",
+                      "the physical-flight ASMC: mass adaptation, lift-off identification, "
+                      "anti-windup, thrust-limited tilt (docs/physical-asmc.md)",
+                      PhysicalASMC, ("lam", "kp", "ki", "beta"),
+                      {"gains": "physical-asmc", "options": "physical"})
+
+__all__ = ["ASMC", "SMC", "ASMC_PHYSICAL", "SlidingModeParams"]

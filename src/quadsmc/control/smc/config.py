@@ -1,0 +1,207 @@
+"""Parameter models of the sliding-mode family and their packing.
+
+The physical-flight options are nested models, ``None`` (or ``false`` in a
+TOML file) meaning off; ``options = "physical"`` names the preset that the
+physical-flight ASMC flies (docs/physical-asmc.md), and any option set beside
+it overrides the preset's.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from ...params import Airframe, GAIN_PRESETS, gains as resolve_gains
+from .layout import (C_FILT_WN, C_FILT_ZETA, C_FREEZE, C_GAMMA_M, C_LAW, C_LIFT, C_LIFT_MASS,
+                     C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_PREFILTER,
+                     C_SWITCH, C_TCAP, C_THRUST_TILT, C_TILT_MAX, FREEZE_ALL, FREEZE_CHANNEL,
+                     FREEZE_OFF, GAIN_BLOCKS, LAW_CODES, PARAMS, SW_CODES)
+
+PosF = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegF = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+#: a per-channel table such as ``{ z = 30 }``, or one number for every channel
+ChannelGains = dict[str, float] | float
+
+
+class _Options(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class Liftoff(_Options):
+    """Hold the horizontal loop on the ground until the climb clears ``height``."""
+
+    height: PosF = Field(description="lift height above the start [m]")
+    identify_mass: bool = Field(False, description="set the mass estimate from the "
+                                                   "climb's momentum (m (dv + g dt) = int F dt)")
+
+
+class MassAdaptation(_Options):
+    """Thrust-gain (mass) adaptation m_hat' = rate s_z (g + a_z), with projection."""
+
+    rate: NonNegF = Field(description="adaptation rate gamma_m [kg s^2/m^2]")
+    bounds: tuple[PosF, PosF] = Field((0.05, 10.0), description="projection [kg]")
+    relative: bool = Field(False, description="rate proportional to m_hat (adapts log m_hat)")
+
+
+class MassScaling(_Options):
+    """Attitude loop scaled with the lift-off mass: sc^2 = clip(m_id/(knee m), floor, 1);
+    lam, kp and the command filter's rate by sc, ki by sc^2."""
+
+    floor: float = Field(gt=0, le=1, allow_inf_nan=False, description="lowest sc^2")
+    knee: float = Field(1.0, gt=0, le=1, allow_inf_nan=False,
+                        description="m_hat/m below which the scaling acts")
+    xy: bool = Field(False, description="scale the x/y loop as the attitude loop")
+
+
+#: named option presets (``options = "physical"``)
+OPTION_PRESETS: dict[str, dict[str, Any]] = {
+    # the physical-flight ASMC (docs/physical-asmc.md)
+    "physical": {
+        "adaptive_law": "integral", "switching": "tanh", "thrust_tilt": True,
+        "antiwindup": "channel", "liftoff": {"height": 0.03, "identify_mass": True},
+        "mass": {"rate": 0.188, "bounds": (0.05, 10.0), "relative": True},
+        "mass_scaling": {"floor": 0.26, "knee": 0.9, "xy": True},
+        "torque_cap": 1.17, "filter_wn": 36.6, "prefilter": 4.13, "tilt_max": 0.8,
+    },
+}
+_OFFABLE = ("options", "liftoff", "mass", "mass_scaling", "antiwindup", "torque_cap", "prefilter")
+
+
+class SlidingModeParams(BaseModel):
+    """The sliding-mode family's parameters: gains per channel (a preset plus
+    overrides), what the controller believes of the airframe, the law, and the
+    physical-flight options."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    gains: str = Field("thesis-table-5.2", description="gain preset")
+    lam: ChannelGains = Field({}, description="sliding-surface slope (4.3) [1/s]")
+    beta: ChannelGains = Field({}, description="adaptation gain (4.13 / Appendix B)")
+    K: ChannelGains = Field({}, description="fixed switching gain (classical SMC, 4.8)")
+    eps: ChannelGains = Field({}, description="boundary-layer width of tanh(s/eps)")
+    gamma0: ChannelGains = Field({}, description="initial adaptive gain")
+    gamma_max: ChannelGains = Field({}, description="adaptive gain bound")
+    kp: ChannelGains = Field({}, description="proportional reaching term [1/s]")
+    ki: ChannelGains = Field({}, description="integral term of the surface [1/s^2]")
+    sigma: ChannelGains = Field({}, description="leakage of the integral law")
+    dead: ChannelGains = Field({}, description="dead zone of the integral law")
+    model: dict[str, float] = Field({}, description="airframe overrides the controller "
+                                                    "believes (params.Airframe fields)")
+    adaptive_law: Literal["integral", "proportional", "fixed"] = Field(
+        "integral", description="integral (4.13) | proportional (Appendix B) | fixed")
+    switching: Literal["tanh", "sign"] | None = Field(
+        None, description="tanh(s/eps) (4.2) | sign (4.9); default sign for smc, else tanh")
+    filter_wn: PosF = Field(60.0, description="command filter natural frequency [rad/s]")
+    filter_zeta: PosF = Field(1.0, description="command filter damping")
+    tilt_max: float = Field(1.2, gt=0, lt=math.pi / 2, description="desired tilt limit [rad]")
+    options: Literal["physical"] | None = Field(None, description="named option preset")
+    prefilter: PosF | None = Field(None, description="initial-error prefilter rate [rad/s]")
+    liftoff: Liftoff | None = None
+    mass: MassAdaptation | None = None
+    mass_scaling: MassScaling | None = None
+    thrust_tilt: bool = Field(False, description="limit the tilt to the thrust available")
+    antiwindup: Literal["all", "channel"] | None = Field(
+        None, description="freeze adaptation and integrals while saturated: all (on the "
+                          "actuator's flag) | channel (the channels whose demand cannot be met)")
+    torque_cap: PosF | None = Field(None, description="cap the torques at this multiple of "
+                                                       "what U1 allows without raising the "
+                                                       "collective")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _preset_then_overrides(cls, data):
+        if not isinstance(data, dict):
+            return data
+        name = data.get("options", cls.model_fields["options"].default)
+        base = dict(OPTION_PRESETS.get(name, {})) if isinstance(name, str) else {}
+        merged = {**base, **data}
+        for key in _OFFABLE:        # `false` in a TOML file: off
+            if merged.get(key) is False:
+                merged[key] = None
+        return merged
+
+    @field_validator("gains")
+    @classmethod
+    def _known_preset(cls, v):
+        if v not in GAIN_PRESETS:
+            raise ValueError(f"unknown gain preset {v!r}; allowed: {', '.join(GAIN_PRESETS)}")
+        return v
+
+    # --- resolved ------------------------------------------------------------
+    def resolved_law(self) -> str:
+        return self.adaptive_law
+
+    def resolved_switching(self) -> str:
+        return self.switching or "tanh"
+
+    def gain_set(self):
+        over = {k: getattr(self, k) for k in GAIN_BLOCKS if getattr(self, k) != {}}
+        return resolve_gains(self.gains, **over)
+
+    def summary(self) -> dict:
+        """What metrics.json records of the controller."""
+        return {"adaptive_law": self.resolved_law(), "switching": self.resolved_switching()}
+
+
+def pack_sliding_mode(p: SlidingModeParams, model: Airframe) -> np.ndarray:
+    """The parameter vector (``layout.PARAMS``) of a sliding-mode controller."""
+    C = np.zeros(PARAMS.size)
+    C[PARAMS.slice("airframe")] = model.to_array()
+    g = p.gain_set()
+    for name in GAIN_BLOCKS:
+        C[PARAMS.slice(name)] = g.vector(name)
+    C[C_LAW] = LAW_CODES[p.resolved_law()]
+    C[C_SWITCH] = SW_CODES[p.resolved_switching()]
+    C[C_FILT_WN], C[C_FILT_ZETA], C[C_TILT_MAX] = p.filter_wn, p.filter_zeta, p.tilt_max
+    if p.mass is not None:
+        C[C_GAMMA_M] = p.mass.rate
+        C[C_M_LO], C[C_M_HI] = p.mass.bounds
+        C[C_MREL] = float(p.mass.relative)
+    else:
+        C[C_M_LO], C[C_M_HI] = MassAdaptation.model_fields["bounds"].default
+    C[C_THRUST_TILT] = float(p.thrust_tilt)
+    C[C_FREEZE] = {None: FREEZE_OFF, "all": FREEZE_ALL, "channel": FREEZE_CHANNEL}[p.antiwindup]
+    C[C_PREFILTER] = p.prefilter or 0.0
+    if p.liftoff is not None:
+        C[C_LIFT] = p.liftoff.height
+        C[C_LIFT_MASS] = float(p.liftoff.identify_mass)
+    C[C_TCAP] = p.torque_cap or 0.0
+    if p.mass_scaling is not None:
+        C[C_MSCALE] = p.mass_scaling.floor
+        C[C_MKNEE] = p.mass_scaling.knee
+        C[C_MSCALE_XY] = float(p.mass_scaling.xy)
+    else:
+        C[C_MKNEE] = 1.0
+    return C
+
+
+# --- the three named controllers of the family ---------------------------------
+
+class ThesisASMC(SlidingModeParams):
+    """The thesis's adaptive sliding mode controller (Table 5.2 gains)."""
+
+    name: Literal["asmc"] = "asmc"
+
+
+class ClassicalSMC(SlidingModeParams):
+    """Classical SMC: the fixed switching gain K (4.8), sign switching by default."""
+
+    name: Literal["smc"] = "smc"
+
+    def resolved_law(self) -> str:
+        return "fixed"
+
+    def resolved_switching(self) -> str:
+        return self.switching or "sign"
+
+
+class PhysicalASMC(SlidingModeParams):
+    """The physical-flight ASMC: the same law with the ``physical`` options and
+    gains (docs/physical-asmc.md)."""
+
+    name: Literal["asmc-physical"] = "asmc-physical"
+    gains: str = Field("physical-asmc", description="gain preset")
+    options: Literal["physical"] | None = Field("physical", description="named option preset")
+
