@@ -1,4 +1,4 @@
-"""The sliding-mode family (quadsmc.control.asmc): explicit state, the sliding
+"""The sliding-mode family (quadsmc.control.smc): explicit state, the sliding
 dynamics it imposes on the reduced model, and V = s^2/2 along closed-loop runs."""
 
 import math
@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from quadsmc.control import Controller, ControllerConfig
-from quadsmc.control.layout import (I_GAMMA, I_PHI_REF, I_S, N_S, S_FILT, S_GAMMA,
-                                    S_MHAT, S_STARTED)
+from quadsmc.control import Controller
+from quadsmc.control.smc import layout as L
+from quadsmc.control.smc.layout import S_FILT, S_GAMMA, S_MHAT, S_STARTED, STATE
 from quadsmc.model import reduced_dynamics
 from quadsmc.params import airframe, gains
 from quadsmc.reference import Reference
 from quadsmc.scenarios import load
-from quadsmc.sim.runner import simulate
+from quadsmc.scenarios import simulate
 from quadsmc.state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, DPHI, DPSI,
                            DTHETA, DX, DY, DZ, NX, PHI, PSI, THETA, W1, X, Y, Z)
 
@@ -24,8 +24,17 @@ DTC = 1e-3
 
 
 def make(name="asmc", law="proportional", switching="tanh", **gain_over):
-    cfg = ControllerConfig(name=name, adaptive_law=law, switching=switching)
-    return Controller(cfg, P, gains(**gain_over), REF, DTC)
+    return Controller(dict(name=name, adaptive_law=law, switching=switching, **gain_over),
+                      P, REF, DTC)
+
+
+# Controller.step's info: phi_ref, theta_ref, then the family's info layout
+I_S, I_GAMMA = 2 + L.I_S, 2 + L.I_GAMMA
+
+
+def attitude_ref(info):
+    """(phi_ref, dphi_ref, theta_ref, dtheta_ref) of a step's info."""
+    return info[0], info[2 + L.I_DPHI_REF], info[1], info[2 + L.I_DTHETA_REF]
 
 
 def random_obs(rng):
@@ -45,7 +54,7 @@ def test_step_returns_new_state_and_leaves_input_alone(law):
     ctrl = make(law=law, gamma0=0.5)
     obs = random_obs(np.random.default_rng(0))
     s0 = ctrl.init()
-    assert s0.shape == (N_S,) and np.all(s0 == 0.0)
+    assert s0.shape == (STATE.size,) and np.all(s0 == 0.0)
     keep = s0.copy()
     u1, s1, info1 = ctrl.step(0.0, obs, s0)
     np.testing.assert_array_equal(s0, keep)              # input untouched
@@ -105,8 +114,7 @@ def _sliding_rates(ctrl, obs, t, om, state=None):
     x[:12] = obs
     x[W1:W1 + 4] = [0.0, om, 0.0, 0.0] if om >= 0 else [-om, 0.0, 0.0, 0.0]
     f = reduced_dynamics(t, x, u, P)
-    phr, dphr = info[I_PHI_REF], info[I_PHI_REF + 1]
-    thr, dthr = info[I_PHI_REF + 2], info[I_PHI_REF + 3]
+    phr, dphr, thr, dthr = attitude_ref(info)
     if state is None:      # first step: the filter starts at rest on the desired angle
         assert dphr == 0.0 and dthr == 0.0
     else:
@@ -186,7 +194,7 @@ def test_desired_attitude_points_thrust_along_desired_acceleration():
             s = lam[k] * (r - y) + (dr - dy)
             a.append(ddr + lam[k] * (dr - dy) + abs(s) / beta[k] * math.tanh(s))
         h = np.array([a[0], a[1], P.g + a[2]])
-        phi_d, theta_d = info[I_PHI_REF], info[I_PHI_REF + 2]
+        phi_d, theta_d = info[0], info[1]
         if max(abs(phi_d), abs(theta_d)) >= 1.2 - 1e-12 or h[2] < 0.1 * P.g:
             continue                                    # clamped: not this check
         e3 = Rotation.from_euler("ZYX", [obs[PSI], theta_d, phi_d]).as_matrix()[:, 2]
@@ -203,7 +211,7 @@ def test_command_filter_state_is_the_attitude_reference():
     _, s1, info1 = ctrl.step(0.0, obs, ctrl.init())
     # second step: the reference reported is the filter state handed in
     _, s2, info2 = ctrl.step(DTC, obs, s1)
-    np.testing.assert_array_equal(info2[I_PHI_REF:I_PHI_REF + 4], s1[S_FILT:S_FILT + 4])
+    np.testing.assert_array_equal(attitude_ref(info2), s1[S_FILT:S_FILT + 4])
 
 
 # ------------------------------------------------------------------ Lyapunov along runs
@@ -279,9 +287,13 @@ def test_lyapunov_attitude_violations_are_discretisation_effects():
 
 
 # ------------------------------------------------------------------ light vehicles
-def _mass_ctrl(**opts):
-    cfg = ControllerConfig(name="asmc-physical", adaptive_law="integral", gamma_m=0.2, **opts)
-    return Controller(cfg, P, gains(), REF, DTC)
+def _mass_ctrl(relative=False, scaling=None):
+    """The physical-flight ASMC with only mass adaptation (and, if given, the
+    mass scaling) on, the thesis gains."""
+    return Controller(dict(name="asmc-physical", gains="thesis-table-5.2", options=None,
+                           adaptive_law="integral",
+                           mass=dict(rate=0.2, relative=relative), mass_scaling=scaling),
+                      P, REF, DTC)
 
 
 def test_relative_mass_rate_scales_the_update_with_the_estimate():
@@ -290,7 +302,7 @@ def test_relative_mass_rate_scales_the_update_with_the_estimate():
     obs = random_obs(np.random.default_rng(3))
     steps = {}
     for rel in (False, True):
-        ctrl = _mass_ctrl(relative_mass_rate=rel)
+        ctrl = _mass_ctrl(relative=rel)
         _, state, _ = ctrl.step(0.2, obs, ctrl.init())
         for k in (1.0, 2.0):
             st = state.copy()
@@ -312,7 +324,7 @@ def test_mass_scaled_attitude_surface(ratio):
     obs[Z] = 1.0
     s_phi = {}
     for on in (False, True):
-        ctrl = _mass_ctrl(mass_scaled_attitude=floor if on else 0.0, mass_scale_knee=knee)
+        ctrl = _mass_ctrl(scaling=dict(floor=floor, knee=knee) if on else None)
         _, state, info = ctrl.step(0.0, obs, ctrl.init())
         state[S_MHAT] = ratio * P.m
         state[S_FILT:S_FILT + 4] = (0.05, 0.0, 0.0, 0.0)      # phi_ref 0.05, at rest
@@ -322,7 +334,17 @@ def test_mass_scaled_attitude_surface(ratio):
     assert s_phi[True] == pytest.approx(math.sqrt(sc2) * s_phi[False], rel=1e-12)
 
 
-def test_liftoff_mass_needs_a_lift_height():
-    with pytest.raises(ValueError, match="lift_height"):
-        ControllerConfig(name="asmc-physical", liftoff_mass=True)
-    ControllerConfig(name="asmc-physical", liftoff_mass=True, lift_height=0.03)
+def test_physical_options_preset_and_overrides():
+    """asmc-physical flies the ``physical`` option preset; an option set beside
+    it wins, ``false`` turns one off, ``options = false`` drops the preset."""
+    from quadsmc.control import controller_params
+    p = controller_params({"name": "asmc-physical"})
+    assert p.liftoff.identify_mass and p.mass.rate == 0.188 and p.antiwindup == "channel"
+    q = controller_params({"name": "asmc-physical", "liftoff": False,
+                           "mass": {"rate": 0.1}})
+    assert q.liftoff is None and q.mass.rate == 0.1 and q.mass.relative is False
+    assert q.torque_cap == p.torque_cap
+    r = controller_params({"name": "asmc-physical", "options": False})
+    assert r.liftoff is None and r.mass is None and r.torque_cap is None
+    with pytest.raises(ValueError, match="height"):
+        controller_params({"name": "asmc-physical", "liftoff": {"identify_mass": True}})

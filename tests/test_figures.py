@@ -7,7 +7,10 @@ import pytest
 from matplotlib.figure import Figure
 
 from quadsmc.report.figures import FIGURE_IDS, SPECS, _clip, write_figures
-from quadsmc.sim.layout import COLUMNS
+from quadsmc.control import CONTROLLERS
+from quadsmc.sim.layout import columns
+
+COLUMNS = columns(CONTROLLERS["asmc"])
 from quadsmc.sim.runner import SimResult
 
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -10,7 +10,7 @@ from quadsmc.disturbance import NO_DISTURBANCE, StepDisturbance
 from quadsmc.model import newton_euler_dynamics, rotation_matrix
 from quadsmc.params import airframe
 from quadsmc.sim.kernel import rk4_step
-from quadsmc.sim.layout import ACT_IDEAL, ACT_ROTORS
+from quadsmc.sim.actuator import ACT_IDEAL, ACT_ROTORS
 from quadsmc.state import (DX, DY, DZ, MODEL_NEWTON_EULER, MODEL_REDUCED, NE_P, NE_PHI,
                            NE_PSI, NE_R, NE_THETA, NE_U, NE_W, NE_X, NE_Y, NE_Z, NX, W1,
                            X, Y, Z, pack)

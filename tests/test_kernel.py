@@ -6,12 +6,14 @@ import math
 import numpy as np
 import pytest
 
-from quadsmc.control import Controller, ControllerConfig
+from quadsmc.control import Controller
 from quadsmc.model import observe
 from quadsmc.scenarios.schema import validate
-from quadsmc.sim.kernel import command_actuator, rk4_step
-from quadsmc.sim.layout import ACT_IDEAL, COL, FINISHED, N_COL
-from quadsmc.sim.runner import build_batch, run_batch, simulate
+from quadsmc.sim.actuator import ACT_IDEAL, command_actuator
+from quadsmc.sim.kernel import rk4_step
+from quadsmc.sim.layout import FINISHED
+from quadsmc.scenarios import build_batch, simulate
+from quadsmc.sim.runner import run_batch
 from quadsmc.state import NX, W1
 
 WIND = dict(t0=0.2, t1=10.0, phi=1.8, theta=-1.8, psi=1.8, z=1.8)
@@ -112,8 +114,9 @@ def test_kernel_equals_public_api_loop():
     b = build_batch(sc)
     log, st, n = run_batch(b)
     assert n[0] == 301
-    cfg = ControllerConfig(name="asmc", adaptive_law="integral", switching="tanh")
-    ctrl = Controller(cfg, sc.controller_model(), sc.gains(), sc.reference, sc.dt)
+    ctrl = Controller(dict(name="asmc", adaptive_law="integral", switching="tanh"),
+                      sc.controller_model(), sc.reference, sc.dt)
+    COL = {c: i for i, c in enumerate(b.columns)}
     x, cs = b.x0[0].copy(), ctrl.init()
     P, D = b.P[0], b.D[0]
     cmd = np.zeros(4)
@@ -127,7 +130,9 @@ def test_kernel_equals_public_api_loop():
         u, cs, info = ctrl.step(t, obs, cs, om)
         np.testing.assert_allclose(log[0, k, COL["U1"]:COL["U4"] + 1], u, rtol=1e-12,
                                    atol=1e-12)
-        np.testing.assert_allclose(log[0, k, COL["s_phi"]:COL["s_y"] + 1], info[:6],
+        cols = ctrl.info_columns()
+        np.testing.assert_allclose(log[0, k, COL["s_phi"]:COL["s_y"] + 1],
+                                   info[cols.index("s_phi"):cols.index("s_y") + 1],
                                    rtol=1e-12, atol=1e-12)
         command_actuator(ACT_IDEAL, 0, 0, np.concatenate([u, info]), P, x, cmd)
         rk4_step(0, ACT_IDEAL, x, cmd, P, t, sc.dt, D, False, *ks)
@@ -136,7 +141,9 @@ def test_kernel_equals_public_api_loop():
 def test_physical_mode_holds_control_between_updates():
     """500 Hz control with dt = 1 ms: the commanded U changes only every 2nd step."""
     sc = scenario(**CASES["physical-wind"])
-    log, st, n = run_batch(build_batch(sc))
+    b = build_batch(sc)
+    COL = {c: i for i, c in enumerate(b.columns)}
+    log, st, n = run_batch(b)
     U = log[0, :n[0], COL["U1"]:COL["U4"] + 1]
     np.testing.assert_array_equal(U[1::2], U[0:-1:2])
     assert np.max(np.abs(np.diff(U[0::2], axis=0))) > 1e-6
@@ -148,8 +155,10 @@ def test_physical_mode_holds_control_between_updates():
 
 def test_log_layout():
     sc = scenario(log_dt=0.01, controller=dict(adaptive_law="proportional"))
-    log, st, n = run_batch(build_batch(sc))
-    assert log.shape == (1, 51, N_COL) and n[0] == 51
+    b = build_batch(sc)
+    COL = {c: i for i, c in enumerate(b.columns)}
+    log, st, n = run_batch(b)
+    assert log.shape == (1, 51, len(b.columns)) and n[0] == 51
     np.testing.assert_allclose(log[0, :, COL["t"]], np.arange(51) * 0.01, atol=1e-12)
     # thesis references in the log: x = sin t, y = cos t, z = 1
     t = log[0, :, COL["t"]]

@@ -13,7 +13,7 @@ from quadsmc.model import (inverse_mixer, mixer, newton_euler_dynamics, observe,
 from quadsmc.model.rotors import clamped_speed, mix, unmix_squared
 from quadsmc.params import airframe
 from quadsmc.sim.kernel import rk4_step
-from quadsmc.sim.layout import ACT_IDEAL
+from quadsmc.sim.actuator import ACT_IDEAL
 from quadsmc.state import (DPHI, DPSI, DTHETA, DX, DY, DZ, MODEL_NEWTON_EULER,
                            MODEL_REDUCED, NE_P, NE_PHI, NE_PSI, NE_Q, NE_R, NE_THETA,
                            NE_U, NE_W, NE_X, NE_Z, NX, PHI, PSI, THETA,

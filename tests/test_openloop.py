@@ -5,7 +5,7 @@ import pytest
 
 from quadsmc.params import airframe
 from quadsmc.scenarios import load
-from quadsmc.sim.runner import simulate
+from quadsmc.scenarios import simulate
 
 ANGLES = ("phi", "theta", "psi")
 

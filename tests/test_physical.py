@@ -13,7 +13,8 @@ import quadsmc.scenarios
 
 from quadsmc.metrics import chattering_index, overshoot, settling_time
 from quadsmc.scenarios import load
-from quadsmc.sim.runner import build_batch, run_batch, simulate
+from quadsmc.scenarios import build_batch, simulate
+from quadsmc.sim.runner import run_batch
 
 W_MAX = 920.0
 BAND = 0.01
@@ -109,7 +110,7 @@ def test_lift_off_identifies_the_mass():
     within 10 % of the plant's, for every mass, a few control periods after
     lift-off (from 0.5 kg; without the identification it stays near 0.5)."""
     for on in (True, False):
-        flag = f"controller.liftoff_mass={str(on).lower()}"
+        flag = f"controller.liftoff.identify_mass={str(on).lower()}"
         for r in _run("physical-mass", "duration=0.6", flag):
             d = r.data
             z, m_hat = d.z.to_numpy(), d.m_hat.to_numpy()

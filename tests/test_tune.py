@@ -22,7 +22,7 @@ import pytest
 from helpers import quadsmc_script
 from quadsmc.errors import QuadsmcError
 from quadsmc.metrics import flight_metrics
-from quadsmc.sim.layout import COLUMNS
+from quadsmc.control import CONTROLLERS
 from quadsmc.sim.runner import run_batch
 from quadsmc.studies.tune import (KILL_AFTER_ENV, Weights, combine, flight_cost_from_metrics,
                           flight_terms, parse_bounds, parse_params, plan_tune)
@@ -72,25 +72,33 @@ def compiled(tmp_path_factory):
 
 # --- parameters and bounds -----------------------------------------------------------
 
+SPEC = CONTROLLERS["asmc-physical"]
+
+
 def test_params_map_to_slots_of_C():
-    from quadsmc.control.layout import C_BETA, C_KP, C_LAM
+    from quadsmc.control.smc.layout import C_BETA, C_KP, C_LAM
     from quadsmc.state import CH_PHI, CH_THETA, CH_X, CH_Y, CH_Z
-    p = parse_params(["lam.z,kp.att", "lam.xy", "beta"])
+    p = parse_params(["lam.z,kp.att", "lam.xy", "beta"], SPEC)
     assert [q.name for q in p] == ["lam.z", "kp.att", "lam.xy", "beta"]
     assert p[0].slots == (C_LAM + CH_Z,)
     assert p[1].slots == (C_KP + CH_PHI, C_KP + CH_THETA)
     assert p[2].slots == (C_LAM + CH_X, C_LAM + CH_Y)
     assert p[3].slots == tuple(range(C_BETA, C_BETA + 6))
     for bad, word in (("lam.q", "unknown channel"), ("foo.z", "unknown gain"),
-                      ("lam.z,lam.z", "named twice"), ("lam.xy,lam.x", "already tuned"),
-                      ("", "at least one")):
+                      ("lam.z,lam.z", "named twice"), ("lam.xy,lam.x", "already tuned")):
         with pytest.raises(QuadsmcError, match=word):
-            parse_params(bad)
+            parse_params(bad, SPEC)
+    # nothing named: the gains the controller declares tunable, every channel
+    p = parse_params("", SPEC)
+    assert [q.name for q in p] == list(SPEC.tunable)
+    assert all(len(q.slots) == 6 for q in p)
+    with pytest.raises(QuadsmcError, match="no tunable gains"):
+        parse_params("", CONTROLLERS["openloop"])
 
 
 def test_bounds_absolute_relative_and_bad():
     from dataclasses import replace
-    p = [replace(q, start=2.0) for q in parse_params("lam.z,ki.z")]
+    p = [replace(q, start=2.0) for q in parse_params("lam.z,ki.z", SPEC)]
     b = parse_bounds("0.5x:3x,0.1:4", p, "log")
     assert (b[0].low, b[0].high, b[1].low, b[1].high) == (1.0, 6.0, 0.1, 4.0)
     assert [(q.low, q.high) for q in parse_bounds("1:2", p, "log")] == [(1.0, 2.0)] * 2
@@ -118,7 +126,7 @@ def test_vectorised_terms_equal_flight_metrics():
     w = Weights()
     parts = combine(terms, status != 0, np.full(len(b), 2.0), w)
     for i in range(len(b)):
-        df = pd.DataFrame(rows[i, :n_valid[i]], columns=list(COLUMNS))
+        df = pd.DataFrame(rows[i, :n_valid[i]], columns=list(b.columns))
         m = flight_metrics(df, t_from=t_from[i])
         for c in ("x", "y", "z"):
             assert terms[f"itae_{c}"][i] == pytest.approx(m[c]["itae"], rel=1e-12, abs=1e-14)
@@ -216,10 +224,10 @@ def test_run_takes_the_gains_file_and_reproduces_the_cost(tmp_path):
     m0 = json.loads((tmp_path / "S" / "m0.1" / "metrics.json").read_text())
     assert flight_cost_from_metrics(m0)["cost"] == pytest.approx(best["start_cost"], rel=1e-9)
     # --set still wins over the file
-    (tmp_path / "g.toml").write_text('[controller]\nlam = { z = 7.0 }\nallocation = "clamp"\n')
+    (tmp_path / "g.toml").write_text('[controller]\nlam = { z = 7.0 }\nfilter_zeta = 0.9\n')
     ok(quadsmc(tmp_path, "run", "physical-nominal", "--gains", "g.toml", "--set",
                "controller.lam.z=2.5", "--set", "duration=0.5", "--out", "G"))
-    ok(quadsmc(tmp_path, "run", "physical-nominal", "--set", "controller.allocation=\"clamp\"",
+    ok(quadsmc(tmp_path, "run", "physical-nominal", "--set", "controller.filter_zeta=0.9",
                "--set", "duration=0.5", "--out", "H"))
     assert ((tmp_path / "G" / "trajectory.csv").read_bytes()
             == (tmp_path / "H" / "trajectory.csv").read_bytes())

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 
 import numba
+from numba.core import types
 import numpy as np
 
 from ..control.base import N_OUT, OUT_PHI_REF, OUT_THETA_REF
@@ -201,3 +202,21 @@ def simulate_batch(kind, est, x, cs, ss, es, sat0, P, C, S, E, R, D, cfg, env, t
         status[i] = st
         n_valid[i] = rows
         sat0[i] = 1.0 if sat else 0.0
+
+
+def run_kernel(fn, kind: int, est: int, *args) -> None:
+    """``fn(kind, est, *args)`` for ``simulate_batch`` or its ``py_func``.
+
+    The compiled kernel specialises on the literal ``kind`` and ``est``; the
+    dispatcher finds such a specialisation only after a failed attempt with
+    plain integers (tens of ms per call), so a compiled specialisation whose
+    signature matches the arguments exactly is called directly."""
+    if fn is not simulate_batch:
+        fn(kind, est, *args)
+        return
+    sig = (types.literal(kind), types.literal(est)) + tuple(numba.typeof(a) for a in args)
+    cres = simulate_batch.overloads.get(sig)
+    if cres is None:
+        simulate_batch(kind, est, *args)       # compiles it (or loads it from the cache)
+    else:
+        cres.entry_point(kind, est, *args)

@@ -19,7 +19,7 @@ from ..control.registry import KERNEL_INDEX, get
 from ..errors import QuadsmcError
 from ..estimators import ESTIMATOR_INDEX, ESTIMATORS
 from ..reference import N_REF
-from .kernel import simulate_batch
+from .kernel import run_kernel, simulate_batch
 from .layout import STATUS_NAMES, columns
 from .sensor import STATE as SENSOR_STATE
 
@@ -148,7 +148,7 @@ def run_batch_full(b: Batch, reference: bool = False, log: bool = True) -> Batch
                                                                    b.sat0))
     fn = simulate_batch.py_func if reference else simulate_batch
     assert b.R.shape[1] == N_REF
-    fn(KERNEL_INDEX[b.controller], ESTIMATOR_INDEX[b.estimator], x, cs, ss, es, sat,
+    run_kernel(fn, KERNEL_INDEX[b.controller], ESTIMATOR_INDEX[b.estimator], x, cs, ss, es, sat,
        b.P, b.C, b.S, b.E, b.R, b.D, b.cfg, b.env, float(b.t0), b.dt, b.n_steps,
        b.ctrl_every, b.log_every, rows, status, n_valid)
     return BatchRun(rows, status, n_valid, x, cs, ss, es, sat)
