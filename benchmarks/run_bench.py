@@ -151,13 +151,14 @@ def _loadavg():
 
 def measure_kernel(cfg: Config, say=_say) -> tuple[dict, dict, dict]:
     """(quadsmc_single, quadsmc_batch, workload) on the scenario's horizon."""
-    from quadsmc.sim.runner import build_batch, run_batch
+    from quadsmc.scenarios.build import build_batch
+    from quadsmc.sim.runner import run_batch
     sc = _scenario(cfg.duration)
     b = build_batch(sc)
     workload = {"scenario": SCENARIO, "description": sc.description, "mode": sc.mode,
                 "model": sc.setting("model"), "actuator": sc.setting("actuator"),
-                "controller": sc.controller.name, "adaptive_law": sc.controller.adaptive_law,
-                "switching": sc.switching(), "integrator": "classical RK4",
+                "controller": sc.controller.name, **sc.controller.summary(),
+                "integrator": "classical RK4",
                 "dt_s": b.dt, "control_rate_hz": 1.0 / (b.dt * b.ctrl_every),
                 "duration_s": b.n_steps * b.dt}
     say(f"quadsmc kernel: warm-up (compiles or loads the numba cache) ...")
@@ -190,7 +191,8 @@ def measure_kernel(cfg: Config, say=_say) -> tuple[dict, dict, dict]:
 
 
 def measure_plain_python(cfg: Config, say=_say) -> dict:
-    from quadsmc.sim.runner import build_batch, run_batch
+    from quadsmc.scenarios.build import build_batch
+    from quadsmc.sim.runner import run_batch
     b = build_batch(_scenario(cfg.python_s))
     say(f"plain Python (simulate_batch.py_func), {cfg.python_s:g} s simulated ...")
     st = {}
@@ -213,8 +215,7 @@ def _controller(sc):
     from quadsmc.control import Controller
     rate = sc.setting("control_rate")
     dtc = sc.dt if not rate else 1.0 / rate
-    return Controller(sc.controller.config(), sc.controller_model(), sc.gains(), sc.reference,
-                      dtc), dtc
+    return Controller(sc.controller, sc.controller_model(), sc.reference, dtc), dtc
 
 
 def solve_ivp_loop(sc):
@@ -226,7 +227,7 @@ def solve_ivp_loop(sc):
     from scipy.integrate import solve_ivp
 
     from quadsmc.model import observe, reduced_dynamics, rotor_speeds
-    from quadsmc.sim.runner import initial_state
+    from quadsmc.scenarios.build import initial_state
     from quadsmc.state import W1
     if sc.setting("model") != "reduced" or sc.setting("actuator") != "ideal" or sc.disturbance:
         raise ValueError("the solve_ivp loop covers the reduced model, ideal actuator, "
@@ -253,7 +254,7 @@ def solve_ivp_loop(sc):
 
 
 def measure_solve_ivp(cfg: Config, say=_say) -> dict:
-    from quadsmc.sim.runner import simulate
+    from quadsmc.scenarios.build import simulate
     from quadsmc.state import X, Y, Z
     sc = _scenario(cfg.solve_ivp_s)
     say(f"scipy solve_ivp (RK45 per 1 ms ZOH interval), {cfg.solve_ivp_s:g} s simulated ...")
@@ -280,7 +281,8 @@ import json, sys, time
 t0 = time.perf_counter()
 import numba
 from quadsmc.scenarios import load
-from quadsmc.sim.runner import build_batch, run_batch
+from quadsmc.scenarios.build import build_batch
+from quadsmc.sim.runner import run_batch
 b = build_batch(load(sys.argv[1], sets=["duration=0.01"]))
 t1 = time.perf_counter()
 run_batch(b, log=False)
@@ -299,7 +301,7 @@ t0 = T()
 import quadsmc.cli  # what the console script imports first
 from quadsmc.studies.run import case_summary, write_results
 from quadsmc.scenarios.schema import load
-from quadsmc.sim.runner import simulate
+from quadsmc.scenarios.build import simulate
 t1 = T()
 sc = load(sys.argv[1], sets=json.loads(sys.argv[2]))
 t2 = T()

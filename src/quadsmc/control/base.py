@@ -85,6 +85,9 @@ class ControllerSpec:
     tunable: tuple[str, ...] = ()
     #: named parameter presets (documentation; the model resolves them)
     presets: dict[str, str] = field(default_factory=dict)
+    #: False for a controller that ignores the measurements (open loop): the
+    #: conformance suite then skips the closed-loop properties
+    closed_loop: bool = True
 
     def info_columns(self) -> tuple[str, ...]:
         return self.info.columns()

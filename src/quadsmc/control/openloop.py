@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ..jit import Layout, jitable
 from ..model.rotors import mix
 from ..params import A_B, A_D, A_L, N_AIRFRAME, Airframe
-from .base import N_OUT, ControllerSpec
+from .base import ControllerSpec
 
 PARAMS = Layout(("airframe", N_AIRFRAME), ("w", ("1", "2", "3", "4")))
 (C_W,) = PARAMS.starts("w")
@@ -49,5 +49,4 @@ def step(t, dtc, meas, Om, dhat, sat, R, C, cs, out):
 
 SPEC = ControllerSpec(name="openloop", description="fixed rotor speeds (section 3.8)",
                       params_model=OpenLoopParams, params=PARAMS, state=STATE, info=INFO,
-                      pack=pack, step=step)
-assert N_OUT == 6
+                      pack=pack, step=step, closed_loop=False)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from ..jit import jitable
+from ..jit import Layout, jitable
 from ..model.rotors import clamped_speed, mix, unmix_squared
 from ..params import A_B, A_D, A_L, A_TAU, A_WMAX
 from ..state import W1
@@ -26,6 +26,14 @@ ACTUATOR_CODES = {"ideal": ACT_IDEAL, "rotors": ACT_ROTORS}
 # collective rather than lifting it (PX4 without airmode)
 ALLOC_CLAMP, ALLOC_PRIORITY, ALLOC_AIRMODE = 0, 1, 2
 ALLOC_CODES = {"clamp": ALLOC_CLAMP, "priority": ALLOC_PRIORITY, "airmode": ALLOC_AIRMODE}
+
+#: what is held between control updates (zero-order hold), per vehicle: the
+#: actuator's saturation flag, its command (U or rotor speeds), and the
+#: controller's output vector (U1..U4, attitude target, info), which follows
+#: (its width is the controller's)
+HOLD = Layout(("sat", 1), ("cmd", 4))
+H_SAT, H_CMD = HOLD.starts("sat", "cmd")
+H_OUT = HOLD.size
 
 
 @jitable

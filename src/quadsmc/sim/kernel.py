@@ -36,7 +36,8 @@ from ..model.rotors import mix
 from ..params import A_B, A_D, A_L, A_TAU
 from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
 from ..state import DPHI, DPSI, DTHETA, DX, DY, DZ, NX, PHI, PSI, THETA, W1, X, Y, Z
-from .actuator import ACT_IDEAL, applied_inputs, command_actuator, motor_rate
+from .actuator import (ACT_IDEAL, H_CMD, H_OUT, H_SAT, applied_inputs, command_actuator,
+                       motor_rate)
 from .layout import (CFG_ACTUATOR, CFG_ALLOC, CFG_GROUND, CFG_MODEL, CFG_SATURATE, DIVERGED,
                      E_MAX_POS, E_MAX_TILT, E_MAX_VEL, FINISHED, L_INFO, LEFT_ENVELOPE)
 from .sensor import sense
@@ -135,20 +136,25 @@ def write_row(row, t, obs, x, out, R, act, cmd, P, sat):
 
 
 @njit(cache=True, parallel=True, **JIT_OPTIONS)
-def simulate_batch(kind, est, x, cs, ss, es, sat0, P, C, S, E, R, D, cfg, env, t0, dt,
+def simulate_batch(kind, est, x, cs, ss, es, hold, P, C, S, E, R, D, cfg, env, s0, dt,
                    n_steps, ctrl_every, log_every, log, status, n_valid):
-    """Simulate ``x.shape[0]`` vehicles for ``n_steps`` RK4 steps of ``dt``
-    from time ``t0``.
+    """Simulate ``x.shape[0]`` vehicles for ``n_steps`` RK4 steps of ``dt``,
+    from plant step ``s0`` (time s0 dt).
 
     ``kind`` and ``est`` are the controller's and the estimator's registry
     indices (compile-time literals).  Per vehicle i, in and out: the plant
     state ``x[i]``, the controller state ``cs[i]``, the sensor state
-    ``ss[i]``, the estimator state ``es[i]``, the actuator's saturation flag
-    ``sat0[i]``; in: airframe ``P[i]``, controller ``C[i]``, sensor ``S[i]``,
-    estimator ``E[i]`` parameters, reference ``R[i]``, disturbance ``D[i]``,
-    configuration ``cfg[i]``.  Writes ``log[i, j]`` (row j = step j *
-    log_every; the common columns then the controller's info, whose width is
-    ``log.shape[2] - N_COMMON``) until vehicle i stops, ``status[i]`` and
+    ``ss[i]``, the estimator state ``es[i]``, and the held outputs ``hold[i]``
+    (``actuator.HOLD``: the saturation flag, the actuator command, the
+    controller's output vector); in: airframe ``P[i]``, controller ``C[i]``,
+    sensor ``S[i]``, estimator ``E[i]`` parameters, reference ``R[i]``,
+    disturbance ``D[i]``, configuration ``cfg[i]``.  Control updates happen
+    at plant steps that are multiples of ``ctrl_every``, log rows at
+    multiples of ``log_every`` (the common columns then the controller's
+    info, whose width is ``log.shape[2] - N_COMMON``), the last step
+    included.  With ``s0 > 0`` the run continues one that ended at step s0:
+    that run made step s0's control update, so this one holds its output.
+    Writes ``log[i, j]`` until vehicle i stops, ``status[i]`` and
     ``n_valid[i]`` (rows written, all valid)."""
     numba.literally(kind)
     numba.literally(est)
@@ -157,20 +163,19 @@ def simulate_batch(kind, est, x, cs, ss, es, sat0, P, C, S, E, R, D, cfg, env, t
     n_out = N_OUT + log.shape[2] - L_INFO
     # every vehicle's scratch arrays, owned here for the whole loop, used
     # through borrowed views (no reference counting per helper call)
-    w_obs, w_meas, w_out = 0, 12, 24
-    w_cmd = w_out + n_out
-    w_dhat = w_cmd + 4
+    w_obs, w_meas, w_dhat = 0, 12, 24
     w_k = w_dhat + 4                 # k1..k4 and the stage state, NX each
     n_work = w_k + 5 * NX
     work = np.zeros((n, n_work))
     for i in prange(n):
         w = borrow(work[i])
-        obs, meas = w[w_obs:w_obs + 12], w[w_meas:w_meas + 12]
-        out, cmd, dhat = w[w_out:w_out + n_out], w[w_cmd:w_cmd + 4], w[w_dhat:w_dhat + 4]
+        obs, meas, dhat = w[w_obs:w_obs + 12], w[w_meas:w_meas + 12], w[w_dhat:w_dhat + 4]
         k1, k2, k3, k4, xt = (w[w_k:w_k + NX], w[w_k + NX:w_k + 2 * NX],
                               w[w_k + 2 * NX:w_k + 3 * NX], w[w_k + 3 * NX:w_k + 4 * NX],
                               w[w_k + 4 * NX:w_k + 5 * NX])
         xi, csi, ssi, esi = borrow(x[i]), borrow(cs[i]), borrow(ss[i]), borrow(es[i])
+        hi = borrow(hold[i])
+        cmd, out = hi[H_CMD:H_CMD + 4], hi[H_OUT:H_OUT + n_out]
         Pi, Ci, Si, Ei = borrow(P[i]), borrow(C[i]), borrow(S[i]), borrow(E[i])
         Ri, Di = borrow(R[i]), borrow(D[i])
         envi, logi = borrow(env), borrow(log[i])
@@ -179,20 +184,21 @@ def simulate_batch(kind, est, x, cs, ss, es, sat0, P, C, S, E, R, D, cfg, env, t
         dtc = dt * ctrl_every
         st = FINISHED
         rows = 0
-        sat = sat0[i] != 0.0
+        sat = hi[H_SAT] != 0.0
         for step in range(n_steps + 1):
-            t = t0 + step * dt
+            g = s0 + step                # the plant step since the start of the flight
+            t = g * dt
             observe_into(model, xi, obs)
             st = check_status(obs, xi, envi)
             if st != FINISHED:
                 break
-            if step % ctrl_every == 0:
+            if g % ctrl_every == 0 and not (step == 0 and s0 > 0):
                 Om = -xi[W1] + xi[W1 + 1] - xi[W1 + 2] + xi[W1 + 3]
                 sense(obs, Si, ssi, meas)
                 estimate(est, t, dtc, meas, out, Ei, esi, dhat)
                 control_step(kind, t, dtc, meas, Om, dhat, sat, Ri, Ci, csi, out)
                 sat = command_actuator(act, sat_box, alloc, out, Pi, xi, cmd)
-            if log_every > 0 and step % log_every == 0:
+            if log_every > 0 and g % log_every == 0:
                 if rows < n_log:
                     write_row(logi[rows], t, obs, xi, out, Ri, act, cmd, Pi, sat)
                 rows += 1
@@ -201,7 +207,7 @@ def simulate_batch(kind, est, x, cs, ss, es, sat0, P, C, S, E, R, D, cfg, env, t
             rk4_step(model, act, xi, cmd, Pi, t, dt, Di, ground, k1, k2, k3, k4, xt)
         status[i] = st
         n_valid[i] = rows
-        sat0[i] = 1.0 if sat else 0.0
+        hi[H_SAT] = 1.0 if sat else 0.0
 
 
 def run_kernel(fn, kind: int, est: int, *args) -> None:

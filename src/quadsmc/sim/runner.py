@@ -20,6 +20,7 @@ from ..errors import QuadsmcError
 from ..estimators import ESTIMATOR_INDEX, ESTIMATORS
 from ..reference import N_REF
 from .kernel import run_kernel, simulate_batch
+from .actuator import H_OUT
 from .layout import STATUS_NAMES, columns
 from .sensor import STATE as SENSOR_STATE
 
@@ -63,19 +64,20 @@ class Batch:
     cs0: np.ndarray | None = None     # controller states (n, spec.state.size); None: zeros
     ss0: np.ndarray | None = None     # sensor states; None: zeros
     es0: np.ndarray | None = None     # estimator states; None: zeros
-    sat0: np.ndarray | None = None    # actuator saturation flags; None: zeros
-    t0: float = 0.0
+    hold0: np.ndarray | None = None   # held outputs (actuator.HOLD + controller output); zeros
+    s0: int = 0                       # first plant step (a continued flight: > 0)
 
-    PER_VEHICLE = ("x0", "P", "C", "S", "R", "D", "cfg", "E", "cs0", "ss0", "es0", "sat0")
+    PER_VEHICLE = ("x0", "P", "C", "S", "R", "D", "cfg", "E", "cs0", "ss0", "es0", "hold0")
 
     def __post_init__(self) -> None:
         n = self.x0.shape[0]
         spec, est = get(self.controller), ESTIMATORS[self.estimator]
         zeros = {"E": est.params.size, "cs0": spec.state.size,
-                 "ss0": SENSOR_STATE.size, "es0": est.state.size, "sat0": None}
+                 "ss0": SENSOR_STATE.size, "es0": est.state.size,
+                 "hold0": H_OUT + spec.out_size()}
         for k, width in zeros.items():
             if getattr(self, k) is None:
-                setattr(self, k, np.zeros(n) if width is None else np.zeros((n, width)))
+                setattr(self, k, np.zeros((n, width)))
         if self.C.shape[1] != spec.params.size:
             raise QuadsmcError(f"batch: controller {self.controller!r} takes "
                                f"{spec.params.size} parameters, got {self.C.shape[1]}")
@@ -98,8 +100,8 @@ class Batch:
         """One batch of several with the same controller and timing."""
         first = batches[0]
         for b in batches[1:]:
-            if (b.dt, b.n_steps, b.ctrl_every, b.log_every, b.t0) != (
-                    first.dt, first.n_steps, first.ctrl_every, first.log_every, first.t0):
+            if (b.dt, b.n_steps, b.ctrl_every, b.log_every, b.s0) != (
+                    first.dt, first.n_steps, first.ctrl_every, first.log_every, first.s0):
                 raise QuadsmcError("batches to concatenate need the same dt, duration, "
                                    "control rate and log rate")
             if (b.controller, b.estimator) != (first.controller, first.estimator):
@@ -111,8 +113,8 @@ class Batch:
     def resume(self, run: "BatchRun", n_steps: int) -> "Batch":
         """The continuation of ``run`` (a run of this batch) for ``n_steps``
         more steps: every state where it stopped, the clock where it was."""
-        return replace(self, x0=run.x, cs0=run.cs, ss0=run.ss, es0=run.es, sat0=run.sat,
-                       t0=self.t0 + self.n_steps * self.dt, n_steps=n_steps)
+        return replace(self, x0=run.x, cs0=run.cs, ss0=run.ss, es0=run.es, hold0=run.hold,
+                       s0=self.s0 + self.n_steps, n_steps=n_steps)
 
 
 class BatchRun(NamedTuple):
@@ -126,12 +128,16 @@ class BatchRun(NamedTuple):
     cs: np.ndarray
     ss: np.ndarray
     es: np.ndarray
-    sat: np.ndarray
+    hold: np.ndarray
 
 
 def log_shape(b: Batch, log: bool = True) -> tuple[int, int, int]:
-    """(vehicles, rows, columns) of the log a run of ``b`` allocates."""
-    n_log = b.n_steps // b.log_every + 1 if (b.log_every > 0 and log) else 0
+    """(vehicles, rows, columns) of the log a run of ``b`` allocates: the
+    rows at multiples of log_every from step s0 to s0 + n_steps."""
+    if b.log_every > 0 and log:
+        n_log = (b.s0 + b.n_steps) // b.log_every - (b.s0 - 1) // b.log_every
+    else:
+        n_log = 0
     return len(b), n_log, len(b.columns)
 
 
@@ -144,14 +150,14 @@ def run_batch_full(b: Batch, reference: bool = False, log: bool = True) -> Batch
     n = len(b)
     status = np.zeros(n, dtype=np.int64)
     n_valid = np.zeros(n, dtype=np.int64)
-    x, cs, ss, es, sat = (np.array(a, dtype=np.float64) for a in (b.x0, b.cs0, b.ss0, b.es0,
-                                                                   b.sat0))
+    x, cs, ss, es, hold = (np.array(a, dtype=np.float64) for a in (b.x0, b.cs0, b.ss0, b.es0,
+                                                                    b.hold0))
     fn = simulate_batch.py_func if reference else simulate_batch
     assert b.R.shape[1] == N_REF
-    run_kernel(fn, KERNEL_INDEX[b.controller], ESTIMATOR_INDEX[b.estimator], x, cs, ss, es, sat,
-       b.P, b.C, b.S, b.E, b.R, b.D, b.cfg, b.env, float(b.t0), b.dt, b.n_steps,
+    run_kernel(fn, KERNEL_INDEX[b.controller], ESTIMATOR_INDEX[b.estimator], x, cs, ss, es, hold,
+       b.P, b.C, b.S, b.E, b.R, b.D, b.cfg, b.env, int(b.s0), b.dt, b.n_steps,
        b.ctrl_every, b.log_every, rows, status, n_valid)
-    return BatchRun(rows, status, n_valid, x, cs, ss, es, sat)
+    return BatchRun(rows, status, n_valid, x, cs, ss, es, hold)
 
 
 def run_batch(b: Batch, reference: bool = False, log: bool = True):
