@@ -13,7 +13,8 @@ from ..io import atomic_dir, write_json
 from .run import case_summary
 from ..scenarios import load
 from ..scenarios.build import simulate
-from ..report.claims import claims_section, evaluate_claims
+from ..report.claims import claims_section
+from .claims import evaluate_claims
 
 THESIS_SCENARIOS = (
     "thesis-openloop-throttle", "thesis-openloop-roll", "thesis-openloop-pitch",
@@ -77,7 +78,7 @@ def tuned_c2(out: Path, seed: int = 0) -> dict:
     run with the best gains."""
     from .run import gains_sets
     from .tune import plan_tune, run_tune
-    from ..report.claims import c2
+    from .claims import c2
     spec = dict(params="lam.xy,lam.att,lam.z,beta", bounds="0.3x:3x", pop=16, gens=8)
     plan = plan_tune(["thesis-nominal"], spec["params"], spec["bounds"], pop=spec["pop"],
                      gens=spec["gens"], seed=seed, sets=["duration=10", "metrics.t_from=2"],
