@@ -131,6 +131,55 @@ def scenarios() -> None:
     out_console.print(table)
 
 
+def _parameter_rows(model, value, prefix: str = ""):
+    """(name, value, meaning) of a parameter model's fields as ``value`` (the
+    controller's defaults, presets resolved) has them; nested option models
+    expanded (``liftoff.height``)."""
+    import typing
+
+    from pydantic import BaseModel
+    for key, f in model.model_fields.items():
+        if key == "name":
+            continue
+        v = getattr(value, key, None) if value is not None else None
+        sub = [a for a in typing.get_args(f.annotation) or (f.annotation,)
+               if isinstance(a, type) and issubclass(a, BaseModel)]
+        doc = (sub[0].__doc__ or "").strip().split("\n")[0] if sub else ""
+        shown = "(off)" if sub and v is None else "" if sub else (
+            "(required)" if value is None and f.is_required() else repr(v))
+        if v == {} and hasattr(value, "gain_set"):      # a gain block: the preset's values
+            shown = ", ".join(f"{ch} {g:g}" for ch, g in getattr(value.gain_set(), key).items())
+        yield prefix + key, shown, f.description or doc
+        if sub:
+            yield from _parameter_rows(sub[0], v, prefix + key + ".")
+
+
+@app.command()
+def controllers(
+    name: Annotated[Optional[str], typer.Argument(help="one controller (default: all)")] = None,
+) -> None:
+    """List the registered controllers with their parameters, units and presets."""
+    from .control.registry import CONTROLLERS, get
+    with _user_errors(name or ""):
+        specs = [get(name)] if name else list(CONTROLLERS.values())
+    for spec in specs:
+        table = Table(title=escape(f"{spec.name}: {spec.description}"), title_justify="left")
+        for col in ("parameter", "default", "meaning [unit]"):
+            table.add_column(escape(col), overflow="fold")
+        for key, default, meaning in _parameter_rows(spec.params_model, spec.params_model()):
+            table.add_row(escape(key), escape(default), escape(meaning))
+        out_console.print(table)
+        extra = []
+        if spec.presets:
+            extra.append("presets: " + ", ".join(f"{k} = {v}" for k, v in spec.presets.items()))
+        if spec.tunable:
+            extra.append("tuned by default (quadsmc tune): " + ", ".join(spec.tunable))
+        extra.append(f"info columns: {', '.join(spec.info.columns()) or '(none)'}")
+        for line in extra:
+            out_console.print(escape(line), highlight=False, soft_wrap=True)
+        out_console.print()
+
+
 @app.command()
 def sweep(
     scenario: Annotated[str, typer.Argument(help="packaged scenario name or a TOML file")],
