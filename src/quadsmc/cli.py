@@ -147,7 +147,8 @@ def _parameter_rows(model, value, prefix: str = ""):
         doc = (sub[0].__doc__ or "").strip().split("\n")[0] if sub else ""
         shown = "(off)" if sub and v is None else "" if sub else (
             "(required)" if value is None and f.is_required() else repr(v))
-        if v == {} and hasattr(value, "gain_set"):      # a gain block: the preset's values
+        if v == {} and hasattr(value, "gain_set") and key in type(value.gain_set()).model_fields:
+            # a gain block left to the preset: the preset's values
             shown = ", ".join(f"{ch} {g:g}" for ch, g in getattr(value.gain_set(), key).items())
         yield prefix + key, shown, f.description or doc
         if sub:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from ..errors import UNION_TAGS, QuadsmcError
 from ..jit import literal_dispatch
-from . import openloop, smc
+from . import openloop, pd, smc
 from .base import ControllerSpec
 
 _SPECS: tuple[ControllerSpec, ...] = (
@@ -17,6 +17,7 @@ _SPECS: tuple[ControllerSpec, ...] = (
     smc.ASMC,
     smc.SMC,
     smc.ASMC_PHYSICAL,
+    pd.SPEC,
 )
 
 #: name -> spec, in registry order
