@@ -237,27 +237,34 @@ def c11(results, mode):
     ch, na = _asmc_vs_smc(results, mode, lambda r: _control_chattering(r, 5.5, 15.0))
     if na:
         return na
-    ratio = ch["smc"] / ch["asmc"] if ch["asmc"] > 0 else math.inf
+    # neither vibrating (0/0) is no evidence that SMC vibrates: nan, does not hold
+    ratio = (ch["smc"] / ch["asmc"] if ch["asmc"] > 0
+             else math.inf if ch["smc"] > 0 else math.nan)
     return _entry(_verdict(ratio >= 2.0), f"chattering (TV of U2+U3+U4 per s, 5.5-15 s): ASMC "
                   f"{ch['asmc']:.3g}, SMC {ch['smc']:.3g} (ratio {ratio:.1f})",
                   {"chattering_Nm_per_s": ch, "ratio": ratio})
 
 
 def c12(results, mode):
+    runs = {}
+    for inp in ("roll", "pitch", "yaw", "throttle"):
+        r = _res(results, f"thesis-openloop-{inp}", mode)
+        if r is None:
+            return _na((NA, "scenario not run"))
+        if len(r.data) < 2:
+            return _na((NA, f"run too short ({len(r.data)} samples < 2)"))
+        runs[inp] = r
     ratios = {}
     for inp, own in (("roll", "phi"), ("pitch", "theta"), ("yaw", "psi")):
-        r = _res(results, f"thesis-openloop-{inp}", mode)
-        if r is None or len(r.data) < 2:
-            return _na((NA, "scenario not run"))
-        mx = {c: float(np.abs(r.data[c]).max()) for c in ("phi", "theta", "psi")}
+        mx = {c: float(np.abs(runs[inp].data[c]).max()) for c in ("phi", "theta", "psi")}
         others = max(v for c, v in mx.items() if c != own)
-        ratios[inp] = mx[own] / others if others > 0 else math.inf
-    thr = _res(results, "thesis-openloop-throttle", mode)
-    if thr is None:
-        return _na((NA, "scenario not run"))
+        # an input that moves no angle at all (0/0) does not move its own: nan, does not hold
+        ratios[inp] = (mx[own] / others if others > 0
+                       else math.inf if mx[own] > 0 else math.nan)
+    thr = runs["throttle"]
     att = float(np.abs(thr.data[["phi", "theta", "psi"]].to_numpy()).max())
     dz = float(np.abs(thr.data["z"].to_numpy() - thr.data["z"].iloc[0]).max())
-    ok = att <= 1e-9 and min(ratios.values()) >= 100
+    ok = att <= 1e-9 and all(v >= 100 for v in ratios.values())   # nan fails (min would skip it)
     return _entry(_verdict(ok), f"own/other angle ratio: " +
                   ", ".join(f"{k} {v:.3g}" for k, v in ratios.items()) +
                   f"; throttle: max |angle| {att:.1e} rad, |dz| {dz:.3g} m",
