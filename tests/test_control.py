@@ -342,9 +342,12 @@ def test_physical_options_preset_and_overrides():
     assert p.liftoff.identify_mass and p.mass.rate == 0.188 and p.antiwindup == "channel"
     q = controller_params({"name": "asmc-physical", "liftoff": False,
                            "mass": {"rate": 0.1}})
-    assert q.liftoff is None and q.mass.rate == 0.1 and q.mass.relative is False
+    # a nested option's fields over the preset's: the rest of the preset stays
+    assert q.liftoff is None and q.mass.rate == 0.1 and q.mass.relative is True
+    assert controller_params({"name": "asmc-physical",
+                              "liftoff": {"identify_mass": False}}).liftoff.height == 0.03
     assert q.torque_cap == p.torque_cap
     r = controller_params({"name": "asmc-physical", "options": False})
     assert r.liftoff is None and r.mass is None and r.torque_cap is None
     with pytest.raises(ValueError, match="height"):
-        controller_params({"name": "asmc-physical", "liftoff": {"identify_mass": True}})
+        controller_params({"name": "asmc", "liftoff": {"identify_mass": True}})

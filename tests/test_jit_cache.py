@@ -22,6 +22,7 @@ def test_cache_dir_follows_the_source(monkeypatch, tmp_path):
         dst.write_bytes(f.read_bytes())
     monkeypatch.setattr(jit, "__file__", str(copy / "jit.py"))
     assert jit._source_key() == key
-    (copy / "control" / "asmc.py").write_text((copy / "control" / "asmc.py").read_text() + "\n#\n")
+    law = copy / "control" / "smc" / "law.py"
+    law.write_text(law.read_text() + "\n#\n")
     assert jit._source_key() != key
     importlib.reload(jit)

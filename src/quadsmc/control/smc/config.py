@@ -117,6 +117,9 @@ class SlidingModeParams(BaseModel):
         name = data.get("options", cls.model_fields["options"].default)
         base = dict(OPTION_PRESETS.get(name, {})) if isinstance(name, str) else {}
         merged = {**base, **data}
+        for key, val in data.items():    # a nested option: its fields over the preset's
+            if isinstance(val, dict) and isinstance(base.get(key), dict):
+                merged[key] = {**base[key], **val}
         for key in _OFFABLE:        # `false` in a TOML file: off
             if merged.get(key) is False:
                 merged[key] = None
