@@ -206,4 +206,6 @@ SPEC = ControllerSpec(
     name="pd", description="cascaded PD: position PD -> thrust and attitude -> attitude PD "
                            "(docs/adding-a-controller.md)",
     params_model=PDParams, params=PARAMS, state=STATE, info=INFO, pack=pack, step=step,
-    tunable=("kp", "kd"), presets={"gains": "pd-critical (critically damped)"})
+    # one tuned number per channel group (a bare "kp" would be one number for all six)
+    tunable=("kp.att", "kd.att", "kp.psi", "kd.psi", "kp.z", "kd.z", "kp.xy", "kd.xy"),
+    presets={"gains": "pd-critical (critically damped)"})
