@@ -238,24 +238,38 @@ def assert_one_line_error(p: subprocess.CompletedProcess, words) -> str:
     return line
 
 
+def invoke(cwd: Path, monkeypatch, *args: str) -> subprocess.CompletedProcess:
+    """The command in-process through typer's CliRunner (no subprocess: for
+    errors that end before any simulation), as a CompletedProcess."""
+    from typer.testing import CliRunner
+
+    from quadsmc.cli import app
+    monkeypatch.chdir(cwd)
+    monkeypatch.setenv("COLUMNS", "80")
+    r = CliRunner().invoke(app, list(args))
+    if r.exception is not None and not isinstance(r.exception, SystemExit):
+        raise r.exception
+    return subprocess.CompletedProcess(args, r.exit_code, r.stdout, r.stderr)
+
+
 @pytest.mark.parametrize("case", list(BAD))
-def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, case):
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, monkeypatch, case):
     files, args, words = BAD[case]
     for name, content in files.items():
         f = tmp_path / name
         f.write_bytes(content) if isinstance(content, bytes) else f.write_text(content)
     before = sorted(x.name for x in tmp_path.iterdir())
-    p = quadsmc(tmp_path, "run", *SHORT, *args, "--out", "out/D")   # args' --set wins
+    p = invoke(tmp_path, monkeypatch, "run", *SHORT, *args, "--out", "out/D")  # args' --set wins
     assert_one_line_error(p, words)
     assert sorted(x.name for x in tmp_path.iterdir()) == before   # no out/, no escape/
     assert not (tmp_path / "out").exists()
 
 
-def test_bad_input_leaves_no_temporary_folder_beside_out(tmp_path):
+def test_bad_input_leaves_no_temporary_folder_beside_out(tmp_path, monkeypatch):
     (tmp_path / "out").mkdir()
     for args in (["thesis-nominal", "--set", "params.m=-1"], ["thesis-nominal", "--mode", "x"],
                  ["nope.toml"]):
-        assert_one_line_error(quadsmc(tmp_path, "run", *args, "--out", "out/D"), [])
+        assert_one_line_error(invoke(tmp_path, monkeypatch, "run", *args, "--out", "out/D"), [])
     assert list((tmp_path / "out").iterdir()) == []
 
 
