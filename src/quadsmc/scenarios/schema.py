@@ -10,7 +10,10 @@ as one batch.  Keys follow the TOML tables: ``--set params.m=0.6`` or
 from __future__ import annotations
 
 import copy
+import math
 import tomllib
+import types
+import typing
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
@@ -81,6 +84,9 @@ class Envelope(_Strict):
     max_tilt: float = Field(1.5, gt=0, description="|phi|, |theta| limit [rad]")
     max_pos: float = Field(1000.0, gt=0, description="|x|, |y|, |z| limit [m]")
     max_vel: float = Field(1000.0, gt=0, description="world speed limit per axis [m/s]")
+    max_tracking_error: float = Field(
+        3.0, gt=0, description="|p - p_ref| at the end of a flight above this: status "
+                               "off-track [m] (judged after the flight, not by the kernel)")
 
 
 class MetricsSection(_Strict):
@@ -179,34 +185,174 @@ def _read(name_or_path: str) -> tuple[dict, str]:
 
 
 def _parse_value(raw: str):
+    """A ``--set`` value: a TOML value (``0.6``, ``true``, ``"tanh"``, ``{ z = 30 }``),
+    else the text itself as a string (``asmc``)."""
     try:
         return tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         return raw
 
 
+def split_key(item: str) -> tuple[list[str], str]:
+    """``--set`` ``a.b.c=value`` as (['a', 'b', 'c'], 'value'); every key
+    segment must be a non-empty name (``params..m``, ``.m``, ``m.`` are refused)."""
+    if "=" not in item:
+        raise QuadsmcError(f"--set {item!r}: expected key=value, e.g. params.m=0.6")
+    key, raw = item.split("=", 1)
+    key = key.strip()
+    if not key:
+        raise QuadsmcError(f"--set {item!r}: empty key")
+    parts = key.split(".")
+    for p in parts:
+        if not p.strip():
+            raise QuadsmcError(f"--set {item!r}: empty segment in the key {key!r} "
+                               f"(write e.g. params.m=0.6)")
+        if p != p.strip() or any(c.isspace() for c in p):
+            raise QuadsmcError(f"--set {item!r}: key segment {p!r} holds a space")
+    return parts, raw.strip()
+
+
 def apply_overrides(data: dict, sets: list[str]) -> dict:
     """Apply ``key.sub=value`` overrides (TOML values) to scenario data."""
     data = copy.deepcopy(data)
     for item in sets:
-        if "=" not in item:
-            raise QuadsmcError(f"--set {item!r}: expected key=value, e.g. params.m=0.6")
-        key, raw = item.split("=", 1)
-        parts = [p for p in key.strip().split(".") if p]
-        if not parts:
-            raise QuadsmcError(f"--set {item!r}: empty key")
+        parts, raw = split_key(item)
         node = data
-        for p in parts[:-1]:
+        for k, p in enumerate(parts[:-1]):
             nxt = node.setdefault(p, {})
             if not isinstance(nxt, dict):
-                raise QuadsmcError(f"--set {key}: {p!r} is not a table")
+                raise QuadsmcError(f"--set {'.'.join(parts)}: {'.'.join(parts[:k + 1])!r} is "
+                                   f"not a table")
             node = nxt
-        node[parts[-1]] = _parse_value(raw.strip())
+        node[parts[-1]] = _parse_value(raw)
     return data
+
+
+def check_shadowed(data: dict, sets: list[str]) -> None:
+    """A ``--set`` of the plant (``params.*``) or of the disturbance that a
+    ``[[cases]]`` table sets too would be silently overridden by the case:
+    an error naming both."""
+    cases = data.get("cases")
+    if not isinstance(cases, list) or not cases:
+        return
+    for item in sets:
+        parts, raw = split_key(item)
+        if parts[0] not in ("params", "disturbance"):
+            continue
+        table = "plant" if parts[0] == "params" else "disturbance"
+        if len(parts) == 1:
+            val = _parse_value(raw)
+            keys = list(val) if isinstance(val, dict) else []
+        else:
+            keys = [parts[1]]
+        for i, case in enumerate(cases):
+            sub = case.get(table) if isinstance(case, dict) else None
+            if not isinstance(sub, dict):
+                continue
+            for k in keys:
+                if k in sub:
+                    name = case.get("name", i)
+                    raise QuadsmcError(
+                        f"--set {item}: shadowed by [[cases]] {name!r}, whose "
+                        f"{table}.{k} = {sub[k]!r} wins for its flight; change that case's "
+                        f"{table}.{k} in the scenario file or drop the --set")
+
+
+# --- strict numbers: a bool (or a string) is not a number ----------------------------
+
+def _numeric_kinds(ann) -> tuple[bool, bool]:
+    """(numbers accepted, bools or strings accepted) of an annotation."""
+    origin = typing.get_origin(ann)
+    if origin is typing.Annotated:
+        return _numeric_kinds(typing.get_args(ann)[0])
+    if origin in (typing.Union, types.UnionType):
+        kinds = [_numeric_kinds(a) for a in typing.get_args(ann) if a is not type(None)]
+        return any(k[0] for k in kinds), any(k[1] for k in kinds)
+    if ann in (float, int):
+        return True, False
+    if ann in (bool, str) or origin is Literal:
+        return False, True
+    return False, False
+
+
+def _sub_annotation(ann, value):
+    """The annotation of the items of ``value`` (a dict or a list) under ``ann``."""
+    origin = typing.get_origin(ann)
+    if origin is typing.Annotated:
+        return _sub_annotation(typing.get_args(ann)[0], value)
+    if origin in (typing.Union, types.UnionType):
+        for a in typing.get_args(ann):
+            o = typing.get_origin(a) or a
+            if isinstance(value, dict) and o is dict or isinstance(value, list) and o in (
+                    tuple, list):
+                return _sub_annotation(a, value)
+        return None
+    args = typing.get_args(ann)
+    if origin is dict and args:
+        return args[1]
+    if origin in (tuple, list) and args:
+        return args[0]
+    return None
+
+
+def _toml_repr(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return repr(v)
+
+
+def _bool_only(ann) -> bool:
+    if typing.get_origin(ann) in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(ann) if a is not type(None)]
+        return len(args) == 1 and args[0] is bool
+    return ann is bool
+
+
+def _check_numbers(value, ann, path: str) -> None:
+    if typing.get_origin(ann) in (typing.Union, types.UnionType) and isinstance(value, dict):
+        for a in typing.get_args(ann):
+            if isinstance(a, type) and issubclass(a, BaseModel):
+                ann = a
+                break
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        if isinstance(value, dict):
+            _check_model(ann, value, path)
+        return
+    if _bool_only(ann) and not isinstance(value, bool):
+        raise QuadsmcError(f"{path} = {_toml_repr(value)}: must be true or false")
+    num, other = _numeric_kinds(ann)
+    if num and not other and (isinstance(value, (bool, str))):
+        what = "a boolean" if isinstance(value, bool) else "a string"
+        raise QuadsmcError(f"{path} = {_toml_repr(value)}: must be a number, not {what}")
+    if isinstance(value, (dict, list)):
+        sub = _sub_annotation(ann, value)
+        if sub is None:
+            return
+        items = value.items() if isinstance(value, dict) else enumerate(value)
+        for k, v in items:
+            _check_numbers(v, sub, f"{path}.{k}")
+
+
+def _check_model(model: type[BaseModel], data: dict, prefix: str = "") -> None:
+    for key, value in data.items():
+        path = f"{prefix}.{key}" if prefix else str(key)
+        if model is ParamsSection:
+            if key != "preset":
+                _check_numbers(value, float, path)
+            continue
+        if model is Case and key in ("plant", "disturbance"):
+            _check_numbers(value, dict[str, float], path)
+            continue
+        info = model.model_fields.get(key)
+        if info is None:
+            continue        # pydantic reports unknown keys
+        _check_numbers(value, info.annotation, path)
 
 
 def validate(data: dict, label: str = "scenario") -> Scenario:
     """A Scenario from raw data, every error one line naming the field."""
+    if isinstance(data, dict):
+        _check_model(Scenario, data)
     try:
         sc = Scenario(**data)
     except ValidationError as err:
@@ -228,12 +374,56 @@ def validate(data: dict, label: str = "scenario") -> Scenario:
                        f"cases.{case.name}.disturbance")
     sc.controller_model()
     sc.gains()
+    check_timing(sc)
     return sc
 
 
-def load(name_or_path: str, sets: list[str] | None = None, mode: str | None = None) -> Scenario:
-    """Load a packaged scenario or a TOML file, apply overrides and a mode."""
+def check_timing(sc: Scenario) -> None:
+    """``dt <= duration`` and ``duration`` a whole number of steps of ``dt``
+    (to 1e-9 relative: ``0.05 / 1e-3`` is 50 steps)."""
+    if sc.dt > sc.duration:
+        raise QuadsmcError(f"dt = {sc.dt!r}: larger than duration = {sc.duration!r} "
+                           f"(not one step would run)")
+    n = sc.duration / sc.dt
+    if abs(round(n) * sc.dt - sc.duration) > 1e-9 * sc.duration:
+        raise QuadsmcError(f"duration = {sc.duration!r}: not a whole number of steps of "
+                           f"dt = {sc.dt!r} ({n:.6g} steps); make it a multiple of dt")
+
+
+def _plain(obj):
+    """Model data as TOML-writable values: no None, tuples as lists."""
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+def scenario_data(sc: Scenario) -> dict:
+    """The resolved scenario as plain data; ``validate(scenario_data(sc)) == sc``."""
+    return _plain(sc.model_dump())
+
+
+def scenario_toml(sc: Scenario) -> str:
+    """The resolved scenario as a TOML file that flies the same flights."""
+    import tomli_w
+    return ("# the resolved scenario of this run (file, --set and --gains applied);\n"
+            "# quadsmc run THIS_FILE flies the same flights\n" + tomli_w.dumps(scenario_data(sc)))
+
+
+def load(name_or_path: str, sets: list[str] | None = None, mode: str | None = None,
+         shadow_check: bool = True) -> Scenario:
+    """Load a packaged scenario or a TOML file, apply overrides and a mode.
+
+    ``shadow_check``: a ``--set`` that a ``[[cases]]`` table overrides is an
+    error (off where the cases are not flown, as in a sweep)."""
     data, label = _read(name_or_path)
+    if not data:
+        raise QuadsmcError(f"scenario {label!r}: empty; its defaults are no flight (the "
+                           f"integral adaptive law tips over within 0.3 s): start from a "
+                           f"packaged scenario (quadsmc scenarios), e.g. thesis-nominal")
+    if shadow_check:
+        check_shadowed(data, list(sets or []))
     data = apply_overrides(data, list(sets or []))
     if mode is not None:
         if mode not in MODES:
