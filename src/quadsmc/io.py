@@ -72,17 +72,19 @@ def refuse_cwd(out: Path) -> None:
 @contextmanager
 def atomic_dir(out: Path):
     """Yield a temporary sibling folder; on success it replaces ``out``
-    whole; on failure it is removed and ``out`` is left as it was."""
+    whole; on failure it is removed and ``out`` is left as it was.  Only for
+    folders that are all quadsmc's: the commands use
+    :meth:`quadsmc.outputs.Output.replace`, which never touches a user's files."""
     refuse_cwd(out)
     out = Path(os.path.abspath(out))  # 'a/b/..' gets a real name
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.tmp-{uuid.uuid4().hex[:8]}"
+    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
     tmp.mkdir()
     old = None
     try:
         yield tmp
         if out.exists() or out.is_symlink():
-            old = out.parent / f".{out.name}.old-{uuid.uuid4().hex[:8]}"
+            old = out.parent / f".{out.name}.old-{os.getpid()}-{uuid.uuid4().hex[:8]}"
             os.replace(out, old)
         os.replace(tmp, out)
     except BaseException:
@@ -102,7 +104,8 @@ def atomic_file(path: Path):
     """Yield a temporary sibling of ``path`` to write; on success it is synced
     to disk and renamed to ``path``, on failure removed (``path`` untouched)."""
     path = Path(path)
-    tmp = path.parent / f".tmp-{uuid.uuid4().hex[:8]}-{path.name}"
+    # the pid in the name: the next writer removes the temporaries of dead processes
+    tmp = path.parent / f".tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}-{path.name}"
     try:
         yield tmp
         with open(tmp, "rb") as f:

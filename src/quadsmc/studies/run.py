@@ -9,7 +9,8 @@ from pathlib import Path
 
 from ..errors import QuadsmcError
 from .common import toml_value
-from ..io import atomic_dir, on_out, refuse_cwd, write_csv, write_json
+from ..io import write_csv, write_json
+from .. import memory, outputs
 from ..metrics import flight_metrics
 from ..scenarios.schema import Scenario, load
 from ..sim.runner import SimResult, simulate
@@ -30,13 +31,22 @@ def case_summary(r: SimResult) -> dict:
 
 
 def default_out(sc: Scenario) -> Path:
-    return Path("quadsmc-out") / "runs" / f"{sc.name}-{sc.mode}"
+    """``quadsmc-out/runs/<slug of the name>-<mode>`` (never outside quadsmc-out/)."""
+    return outputs.default_out("runs", sc.name, sc.mode)
 
 
-def write_results(results: list[SimResult], out: Path) -> list[dict]:
-    """trajectory.csv + metrics.json per case; several cases get sub-folders."""
+def write_results(results: list[SimResult], out) -> list[dict]:
+    """trajectory.csv + metrics.json per case; several cases get sub-folders.
+    ``out``: an open :class:`quadsmc.outputs.Output` (or a path: opened here)."""
     summaries = [case_summary(r) for r in results]
-    with atomic_dir(out) as tmp:
+    if not isinstance(out, outputs.Output):
+        with outputs.open_output(out, "run") as o:
+            return _write(results, summaries, o)
+    return _write(results, summaries, out)
+
+
+def _write(results, summaries, o) -> list[dict]:
+    with o.replace() as tmp:
         for r, s in zip(results, summaries):
             folder = tmp if len(results) == 1 else tmp / r.case
             folder.mkdir(exist_ok=True)
@@ -62,22 +72,21 @@ def check_cases(sc: Scenario) -> None:
 
 
 def check_out(out: Path) -> None:
-    """Refuse an output folder whose replacement would lose what is not a run:
-    a file, the current folder (or one above it), a folder of other things."""
-    out = Path(out)
-    if out.is_symlink():
-        raise QuadsmcError(f"output folder '{out}': is a symbolic link; name the folder itself")
-    if out.exists() and not out.is_dir():
-        raise QuadsmcError(f"output folder '{out}': exists and is not a folder")
-    if not out.exists():
-        return
-    refuse_cwd(out)
-    target = out.resolve()
-    entries = list(target.iterdir())
-    if entries and not ((target / "metrics.json").is_file()
-                        or any((e / "metrics.json").is_file() for e in entries if e.is_dir())):
-        raise QuadsmcError(f"output folder '{out}': not empty and holds no earlier run "
-                           f"(no metrics.json); it would be replaced whole, name another")
+    """Refuse an output folder a run may not write (see :mod:`quadsmc.outputs`)."""
+    with outputs.open_output(out, "run"):
+        pass
+
+
+def check_memory(sc: Scenario, max_memory=None) -> None:
+    """Refuse a run whose trajectories would not fit (estimated before any
+    allocation: cases x log rows x columns, and the copies made to write them).
+    The trajectory is held in memory whole, not streamed to disk."""
+    from ..sim.runner import build_batch
+    b = build_batch(sc)
+    need = memory.RUN_COPIES * memory.log_bytes(b)
+    memory.check(need, max_memory, f"run {sc.name!r} ({len(b)} case(s) x "
+                                   f"{memory.log_rows(b)} log rows)",
+                 "shorten duration, raise log_dt or run fewer cases")
 
 
 def gains_sets(path: Path) -> list[str]:
@@ -110,14 +119,16 @@ def gains_sets(path: Path) -> list[str]:
 
 
 def run_scenario(name_or_path: str, sets: list[str] | None = None, mode: str | None = None,
-                 out: Path | None = None, gains: Path | None = None) -> dict:
+                 out: Path | None = None, gains: Path | None = None,
+                 max_memory=None) -> dict:
     # a gains file first: --set overrides it
     sets = (gains_sets(gains) if gains is not None else []) + list(sets or [])
     sc = load(name_or_path, sets=sets, mode=mode)
     check_cases(sc)
+    check_memory(sc, max_memory)
     out = Path(out) if out is not None else default_out(sc)
-    on_out(out, check_out, out)
-    results = simulate(sc)
-    summaries = on_out(out, write_results, results, out)
+    with outputs.open_output(out, "run") as o:     # checked, locked, writable
+        results = simulate(sc)
+        summaries = write_results(results, o)
     return {"scenario": sc.name, "mode": sc.mode, "out": str(out), "t_from": sc.metrics.t_from,
             "cases": summaries}
