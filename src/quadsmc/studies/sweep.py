@@ -63,6 +63,7 @@ import pandas as pd
 
 from ..errors import QuadsmcError
 from ..io import atomic_file, on_out, save_png
+from .. import memory, outputs
 from .common import LOG_BUDGET, SWEEP_LOG_DT, source_hash, timing, toml_value
 
 DEFAULT_CHUNK = 256          # vehicles per batch
@@ -74,6 +75,8 @@ MAP_NAME = "robustness-map.png"
 RESULTS_NAME = "results.parquet"
 SPEC_NAME = "sweep.json"
 FORMAT = 1                   # bump when the meaning of a part changes
+MAX_CASES = 1_000_000        # cases per sweep at most
+SWEEP_FILES = (".parts/", RESULTS_NAME, SPEC_NAME, MAP_NAME)   # what the manifest lists
 
 KNOWN_AXES = {
     "mass": "plant mass [kg]",
@@ -164,6 +167,9 @@ def parse_axis(spec: str) -> Axis:
                                f"number") from None
         if n < 1:
             raise QuadsmcError(f"--grid {spec!r}: n = {n}: needs at least 1 point")
+        if n > MAX_CASES:
+            raise QuadsmcError(f"--grid {spec!r}: n = {n}: too many points (a sweep has at "
+                               f"most {MAX_CASES:,} cases)")
         if n > 1 and lo == hi:
             raise QuadsmcError(f"--grid {spec!r}: lo = hi gives {n} equal points")
         values = tuple(float(v) for v in np.linspace(lo, hi, n))
@@ -232,8 +238,11 @@ def result_columns(metrics: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = None,
-               grid: list[str] | None = None, monte_carlo: int = 0, seed: int = 0) -> Plan:
-    """Parse and check everything, and resolve every case's kernel inputs."""
+               grid: list[str] | None = None, monte_carlo: int = 0, seed: int = 0,
+               max_memory=None) -> Plan:
+    """Parse and check everything, and resolve every case's kernel inputs.
+    The case count and the memory are checked from the axis sizes, before any
+    value is built."""
     from ..disturbance import StepDisturbance
     from ..scenarios.schema import apply_overrides, load, validate
     from ..sim.runner import Batch, build_batch
@@ -246,6 +255,11 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
     if not axes and monte_carlo == 0:
         raise QuadsmcError("nothing to sweep: give --grid name=lo:hi:n (e.g. mass=0.1:7:20) "
                            "and/or --monte-carlo N")
+    n_cases = math.prod(len(a.values) for a in axes) * max(monte_carlo, 1)
+    if n_cases > MAX_CASES:
+        raise QuadsmcError(f"{n_cases} cases: too many (at most {MAX_CASES:,} per sweep)")
+    memory.check(sweep_bytes(n_cases), max_memory, f"sweep of {n_cases} cases",
+                 "fewer grid points or Monte Carlo draws")
     raw = load(scenario, sets=sets, mode=mode)
     sc = validate({**raw.model_dump(), "cases": [],
                    "log_dt": SWEEP_LOG_DT if raw.dt < SWEEP_LOG_DT else None}, scenario)
@@ -290,8 +304,8 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
     shape = [len(a.values) for a in axes]
     n_draws = max(monte_carlo, 1)
     n = int(np.prod(shape, dtype=np.int64)) * n_draws
-    if n > 1_000_000:
-        raise QuadsmcError(f"{n} cases: too many (at most 1,000,000 per sweep)")
+    if n > MAX_CASES:       # checked above from the axis sizes; kept as a guard
+        raise QuadsmcError(f"{n} cases: too many (at most {MAX_CASES:,} per sweep)")
     idx = np.indices(shape + [n_draws]).reshape(len(shape) + 1, -1) if shape else \
         np.arange(n_draws)[None, :]
     cases = {"case": np.arange(n, dtype=np.int64)}
@@ -442,20 +456,24 @@ def _load_parts(folder: Path, n: int) -> list[pd.DataFrame]:
     return parts
 
 
+def sweep_bytes(n_cases: int) -> int:
+    """Peak memory of a sweep of ``n_cases`` (estimate): per case its plant and
+    disturbance rows, its row of parameters and of results (the parts and
+    their join), and one chunk's kernel log (at most LOG_BUDGET, and its copy)."""
+    from ..disturbance import N_DIST
+    from ..params import N_AIRFRAME
+    per_case = 8 * (2 * (N_AIRFRAME + N_DIST) + 3 * (len(metric_columns()) + 16)) + 512
+    return n_cases * per_case + 2 * LOG_BUDGET
+
+
 def check_out(out: Path) -> None:
-    """An output folder: new, or one that holds a sweep (files are added to it)."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise QuadsmcError(f"output folder '{out}': exists and is not a folder")
-    if out.is_dir():
-        names = {e.name for e in out.iterdir()}
-        if names and not names & {".parts", SPEC_NAME, RESULTS_NAME}:
-            raise QuadsmcError(f"output folder '{out}': not empty and holds no earlier sweep; "
-                               f"name another")
+    """An output folder a sweep may write (see :mod:`quadsmc.outputs`)."""
+    with outputs.open_output(out, "sweep"):
+        pass
 
 
 def default_out(plan: Plan) -> Path:
-    return Path("quadsmc-out") / "sweeps" / f"{plan.scenario.name}-{plan.scenario.mode}"
+    return outputs.default_out("sweeps", plan.scenario.name, plan.scenario.mode)
 
 
 def map_metrics(plan: Plan) -> tuple[str, ...]:
@@ -467,17 +485,23 @@ def run_sweep(plan: Plan, out: Path | None = None, chunk: int = DEFAULT_CHUNK,
     """Run the cases no part holds yet, join the parts, draw the map.
 
     ``progress(advance, total)`` is called once with the number of cases
-    found finished in earlier parts, then after every chunk with its size."""
-    from ..sim.layout import COLUMNS
-
-    t_start = time.perf_counter()
+    found finished in earlier parts, then after every chunk with its size.
+    The output folder is locked for the whole sweep."""
     if metric not in map_metrics(plan):
         raise QuadsmcError(f"--metric {metric!r}: unknown; allowed: "
                            f"{', '.join(map_metrics(plan))}")
     if chunk < 1:
         raise QuadsmcError(f"--chunk {chunk}: must be >= 1")
     out = Path(out) if out is not None else default_out(plan)
-    on_out(out, check_out, out)
+    with outputs.open_output(out, "sweep") as o:
+        o.claim(SWEEP_FILES)
+        return _run_sweep(plan, out, chunk, metric, progress)
+
+
+def _run_sweep(plan: Plan, out: Path, chunk: int, metric: str, progress) -> dict:
+    from ..sim.layout import COLUMNS
+
+    t_start = time.perf_counter()
     parts_dir = out / ".parts" / plan.key[:16]
     on_out(out, lambda: parts_dir.mkdir(parents=True, exist_ok=True))
     n = len(plan)
