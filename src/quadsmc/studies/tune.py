@@ -65,6 +65,7 @@ from pymoo.core.problem import Problem
 
 from ..errors import QuadsmcError
 from ..io import atomic_file, on_out, save_png, write_json
+from .. import memory, outputs
 
 FORMAT = 1                       # bump when the meaning of a checkpoint changes
 CHECKPOINT = "checkpoint.pkl"
@@ -572,22 +573,35 @@ def _atomic_write(path: Path, data: bytes) -> None:
 
 
 def check_out(out: Path) -> None:
-    """An output folder: new, or one that holds a tune (its files are replaced)."""
-    from ..io import refuse_cwd
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise QuadsmcError(f"output folder '{out}': exists and is not a folder")
-    if out.is_dir():
-        refuse_cwd(out)
-        names = {e.name for e in out.iterdir() if not e.name.startswith(".tmp-")}
-        if names and not names & TUNE_FILES:
-            raise QuadsmcError(f"output folder '{out}': not empty and holds no earlier tune; "
-                               f"name another")
+    """An output folder a tune may write (see :mod:`quadsmc.outputs`)."""
+    with outputs.open_output(out, "tune"):
+        pass
+
+
+def tune_bytes(plan: TunePlan) -> int:
+    """Peak memory of a tune (estimate): per candidate pymoo's population
+    objects (parents and offspring), its search coordinates, objectives and
+    per-flight results, every generation's candidates in the checkpoint, and
+    the largest kernel log of one evaluation chunk (LOG_BUDGET, or one
+    candidate's flights of a group if more)."""
+    from .common import LOG_BUDGET
+    n_fl, n_var = len(plan.flights), len(plan.params)
+    per_cand = (memory.TUNE_PER_CANDIDATE + 8 * (6 * n_var + 4 * plan.n_obj)
+                + 2 * 8 * 8 * n_fl)
+    checkpoint = 2 * 8 * plan.gens * plan.pop * (n_var + plan.n_obj + 1)
+    log = max([LOG_BUDGET] + [memory.log_bytes(g.batch) for g in plan.groups])
+    return 3 * plan.pop * per_cand + checkpoint + 2 * log
+
+
+def check_memory(plan: TunePlan, max_memory=None) -> None:
+    memory.check(tune_bytes(plan), max_memory,
+                 f"tune of pop {plan.pop} x {len(plan.flights)} flights x {plan.gens} "
+                 f"generations", "a smaller --pop or --gens, or fewer or shorter flights")
 
 
 def default_out(plan: TunePlan) -> Path:
     sc = plan.scenarios[0]
-    return Path("quadsmc-out") / "tunes" / f"{sc.name}-{sc.mode}"
+    return outputs.default_out("tunes", sc.name, sc.mode)
 
 
 def gains_table(plan: TunePlan, values: np.ndarray) -> dict:
@@ -721,16 +735,22 @@ def _load_checkpoint(path: Path, key: str):
     return state, None
 
 
-def run_tune(plan: TunePlan, out: Path | None = None, progress=None) -> dict:
+def run_tune(plan: TunePlan, out: Path | None = None, progress=None,
+             max_memory=None) -> dict:
     """Run (or resume) the tune; write the outputs.
 
     ``progress(gen, gens, best)`` is called once at the start (the
-    generations done before) and after every generation."""
-
-    t_start = time.perf_counter()
+    generations done before) and after every generation.  The memory is
+    checked first; the output folder is locked for the whole tune."""
+    check_memory(plan, max_memory)
     out = Path(out) if out is not None else default_out(plan)
-    on_out(out, check_out, out)
-    on_out(out, lambda: out.mkdir(parents=True, exist_ok=True))
+    with outputs.open_output(out, "tune") as o:
+        o.claim(sorted(TUNE_FILES))
+        return _run_tune(plan, out, progress)
+
+
+def _run_tune(plan: TunePlan, out: Path, progress) -> dict:
+    t_start = time.perf_counter()
     ck = out / CHECKPOINT
     state, why = _load_checkpoint(ck, plan.key)
     note = None
