@@ -35,8 +35,14 @@ def _user_errors(scenario: str):
         _fail(str(err))
     except UnicodeDecodeError:
         _fail(f"scenario file {scenario!r}: not a text (UTF-8) file")
+    except MemoryError:
+        _fail(_OOM)
     except OSError as err:
         _fail(f"scenario {scenario!r}: {err.strerror or err}")
+
+
+_OOM = ("out of memory (the estimate before the run was too low): lower --max-memory, or "
+        "shorten duration, raise log_dt, run fewer cases or candidates")
 
 
 def _fmt(v) -> str:
@@ -51,6 +57,17 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _max_memory(text: Optional[str]) -> Optional[int]:
+    """--max-memory as bytes (None: the default limit); a bad size is one line."""
+    if text is None:
+        return None
+    from .memory import parse_size
+    try:
+        return parse_size(text)
+    except QuadsmcError as err:
+        _fail(str(err))
+
+
 @app.command()
 def run(
     scenario: Annotated[str, typer.Argument(help="packaged scenario name or a TOML file")],
@@ -61,11 +78,16 @@ def run(
         "--gains", help="TOML file whose [controller] table (gains and options, e.g. "
                         "quadsmc tune's best-gains.toml) overrides the scenario's; --set "
                         "still wins")] = None,
+    max_memory: Annotated[Optional[str], typer.Option(
+        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
+                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
+                          ] = None,
 ) -> None:
     """Run a scenario: writes trajectory.csv and metrics.json (one folder per case)."""
     from .studies.run import run_scenario
     with _user_errors(scenario):
-        summary = run_scenario(scenario, sets=set_ or [], mode=mode, out=out, gains=gains)
+        summary = run_scenario(scenario, sets=set_ or [], mode=mode, out=out, gains=gains,
+                               max_memory=_max_memory(max_memory))
     table = Table(title=escape(f"{summary['scenario']} ({summary['mode']} mode)"))
     for col in ("case", "status", "t_end", "z_ts[s]", "z_os[%]", "ex[m]", "ey[m]",
                 "epsi[rad]", "U1max[N]"):
@@ -90,14 +112,20 @@ def reproduce(
     quick: Annotated[bool, typer.Option(help="short horizons (for tests)")] = False,
     update_readme: Annotated[Optional[Path], typer.Option(
         help="rewrite the claims table of this README from claims.json")] = None,
+    max_memory: Annotated[Optional[str], typer.Option(
+        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
+                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
+                          ] = None,
 ) -> None:
     """Run every thesis scenario in ideal and physical mode; write the figures,
     claims.json / claims.md (C1-C12 measured and judged) and metrics.csv."""
     from .studies.reproduce import CLAIM_MODES as MODES, reproduce as run_reproduce
     try:
-        res = run_reproduce(out, quick=quick)
+        res = run_reproduce(out, quick=quick, max_memory=_max_memory(max_memory))
     except QuadsmcError as err:
         _fail(str(err))
+    except MemoryError:
+        _fail(_OOM)
     table = Table(title="the thesis's claims, measured")
     table.add_column("id")
     table.add_column("claim")
@@ -148,6 +176,10 @@ def sweep(
     mode: Annotated[Optional[str], typer.Option(help="ideal | physical")] = None,
     set_: Annotated[Optional[list[str]], typer.Option("--set", help="override, e.g. params.m=0.6")] = None,
     out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
+    max_memory: Annotated[Optional[str], typer.Option(
+        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
+                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
+                          ] = None,
 ) -> None:
     """Sweep a scenario over a grid (and Monte Carlo draws): writes results.parquet
     (one row per case: parameters, status, metrics from a 100 Hz log) and
@@ -156,7 +188,8 @@ def sweep(
     try:
         with _user_errors(scenario):
             plan = plan_sweep(scenario, sets=set_ or [], mode=mode, grid=grid or [],
-                              monte_carlo=monte_carlo, seed=seed)
+                              monte_carlo=monte_carlo, seed=seed,
+                              max_memory=_max_memory(max_memory))
             if plan.dropped_cases:
                 err_console.print(f"note: the scenario's {plan.dropped_cases} [[cases]] are not "
                                   f"swept; the grid defines the cases", markup=False,
@@ -192,6 +225,8 @@ def bench(
             m, markup=False, highlight=False, soft_wrap=True))
     except QuadsmcError as err:
         _fail(str(err))
+    except MemoryError:
+        _fail(_OOM)
     for item in shown:
         out_console.print(item, soft_wrap=isinstance(item, str))
     out_console.print(f"bench.json written to {out}", markup=False, highlight=False,
@@ -234,6 +269,10 @@ def tune(
     set_: Annotated[Optional[list[str]], typer.Option(
         "--set", help="override for every scenario, e.g. duration=10")] = None,
     out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
+    max_memory: Annotated[Optional[str], typer.Option(
+        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
+                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
+                          ] = None,
 ) -> None:
     """Tune controller gains with a genetic algorithm (pymoo), every candidate flown on
     every scenario case by the batched kernel: writes best-gains.toml (for quadsmc run
@@ -266,7 +305,8 @@ def tune(
                         task = bar.add_task("tune", total=total, completed=gen, best=b)
                     else:
                         bar.update(task, completed=gen, best=b)
-                res = run_tune(plan, out=out, progress=progress)
+                res = run_tune(plan, out=out, progress=progress,
+                               max_memory=_max_memory(max_memory))
     except KeyboardInterrupt:
         err_console.print("interrupted: the last generation's checkpoint is kept; run the same "
                           "command again to resume", markup=False, highlight=False,

@@ -283,7 +283,7 @@ def _sub_annotation(ann, value):
     if origin in (typing.Union, types.UnionType):
         for a in typing.get_args(ann):
             o = typing.get_origin(a) or a
-            if isinstance(value, dict) and o is dict or isinstance(value, list) and o in (
+            if isinstance(value, dict) and o is dict or isinstance(value, (list, tuple)) and o in (
                     tuple, list):
                 return _sub_annotation(a, value)
         return None
@@ -309,6 +309,8 @@ def _bool_only(ann) -> bool:
 
 
 def _check_numbers(value, ann, path: str) -> None:
+    if value is None:
+        return          # pydantic says whether None is allowed
     if typing.get_origin(ann) in (typing.Union, types.UnionType) and isinstance(value, dict):
         for a in typing.get_args(ann):
             if isinstance(a, type) and issubclass(a, BaseModel):
@@ -324,7 +326,7 @@ def _check_numbers(value, ann, path: str) -> None:
     if num and not other and (isinstance(value, (bool, str))):
         what = "a boolean" if isinstance(value, bool) else "a string"
         raise QuadsmcError(f"{path} = {_toml_repr(value)}: must be a number, not {what}")
-    if isinstance(value, (dict, list)):
+    if isinstance(value, (dict, list, tuple)):
         sub = _sub_annotation(ann, value)
         if sub is None:
             return

@@ -32,31 +32,41 @@ clipped into the bounds) and ``pop - 1`` uniform draws from
 ``numpy.random.default_rng(seed)``; the algorithm is seeded with the same
 seed, so the same command gives the same gains, bit for bit.
 
-Checkpoint: after every generation the algorithm (with its random state),
-the history and the best so far are pickled to ``DIR/checkpoint.pkl``
-(atomically: a temporary file, then ``os.replace``), keyed by a hash of the
-tune's definition (resolved scenarios, parameters, bounds, algorithm,
-settings, the package's source).  A tune started again with the same command
-resumes from it; an interrupted and resumed tune equals an uninterrupted one.
+Checkpoint: after every generation ``DIR/checkpoint.npz`` (atomically: a
+temporary file, then ``os.replace``) holds data only: the candidates of every
+generation (``X``), their objectives and costs, the generation sizes, and one
+JSON string (the tune's key, the history, the start and best flights).  It is
+read with ``numpy.load(allow_pickle=False)`` and validated: resuming seeds the
+algorithm afresh and replays each stored generation's ask and tell, and every
+asked candidate must equal the stored one bit for bit, so the algorithm (and
+its random state) after the replay is the one the interrupted tune had.  A
+checkpoint of another tune's definition (the key: a hash of the resolved
+scenarios, parameters, bounds, algorithm, settings and the package's source)
+is set aside (a note, the tune starts afresh); a file that is not a checkpoint
+of this format, does not replay, or a ``checkpoint.pkl`` (an older quadsmc's,
+never loaded: a pickle can run code) is an error, and nothing in it runs.
+An interrupted and resumed tune equals an uninterrupted one.
+
+The start gains are a candidate of the first generation (elitism), and the
+written gains are never worse than the start: when no candidate beats the
+start gains' cost, ``best-gains.toml`` holds the start's controller table and
+the closing line says "no improvement".
 
 Outputs in DIR: ``best-gains.toml`` (a ``[controller]`` table that
 ``quadsmc run --gains FILE`` takes), ``history.csv`` (best and mean cost per
 generation), ``convergence.png``, ``pareto.png`` and ``pareto.csv`` (NSGA-II),
-``tune.json`` (settings, start and best cost per flight, timings),
-``checkpoint.pkl``.
+``tune.json`` (settings, start and best cost and status per flight, timings),
+``checkpoint.npz``.
 """
 
 from __future__ import annotations
 
 import hashlib
-import importlib
 import io
 import json
 import math
 import os
-import pickle
 import time
-import types
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -67,15 +77,16 @@ from ..errors import QuadsmcError
 from ..io import atomic_file, on_out, save_png, write_json
 from .. import memory, outputs
 
-FORMAT = 1                       # bump when the meaning of a checkpoint changes
-CHECKPOINT = "checkpoint.pkl"
+FORMAT = 2                       # bump when the meaning of a checkpoint changes
+CHECKPOINT = "checkpoint.npz"
+LEGACY_CHECKPOINT = "checkpoint.pkl"   # never loaded: a pickle can run code
 GAINS_NAME = "best-gains.toml"
 HISTORY_NAME = "history.csv"
 SUMMARY_NAME = "tune.json"
 CONVERGENCE_NAME = "convergence.png"
 PARETO_NAME = "pareto.png"
 PARETO_CSV = "pareto.csv"
-TUNE_FILES = {CHECKPOINT, GAINS_NAME, HISTORY_NAME, SUMMARY_NAME, CONVERGENCE_NAME,
+TUNE_FILES = {CHECKPOINT, LEGACY_CHECKPOINT, GAINS_NAME, HISTORY_NAME, SUMMARY_NAME, CONVERGENCE_NAME,
               PARETO_NAME, PARETO_CSV}
 ALGORITHMS = ("ga", "nsga2")
 SCALES = ("log", "linear")
@@ -306,6 +317,12 @@ def plan_tune(scenarios: list[str], params: list[str] | str, bounds: list[str] |
         data["cases"] = [c.model_dump() for c in cases] if sc.cases else []
         data["log_dt"] = SWEEP_LOG_DT if sc.dt < SWEEP_LOG_DT else None
         sc = validate(data, spec)
+        step = sc.log_dt or sc.dt
+        if sc.metrics.t_from + step > sc.duration * (1 + 1e-12):
+            raise QuadsmcError(f"scenario {spec!r}: the cost window t >= metrics.t_from = "
+                               f"{sc.metrics.t_from:g} s holds fewer than two samples of a "
+                               f"{sc.duration:g} s flight (every candidate would cost 0); "
+                               f"lower metrics.t_from or lengthen duration")
         resolved.append(sc)
         b = build_batch(sc)
         batches.append(b)
@@ -509,6 +526,34 @@ def evaluate(plan: TunePlan, gains: np.ndarray | None) -> dict:
     return res
 
 
+def flight_statuses(plan: TunePlan, gains: np.ndarray | None) -> list[str]:
+    """Every flight's :func:`quadsmc.status.flight_status` with these gains
+    (one row of parameter values; None: the scenarios' own), flown again
+    with their logs (the cost needs only the kernel's status)."""
+    import pandas as pd
+
+    from ..sim.layout import COLUMNS, STATUS_NAMES
+    from ..sim.runner import run_batch
+    from ..status import flight_status
+
+    where = [(sc, case) for sc in plan.scenarios for case in sc.case_list()]
+    out = [""] * len(plan.flights)
+    for g in plan.groups:
+        b = g.batch.take(np.arange(len(g.batch)))
+        if gains is not None:
+            for j, p in enumerate(plan.params):
+                for s in p.slots:
+                    b.C[:, s] = gains[j]
+        rows, status, n_valid = run_batch(b, log=True)
+        for i, fl in enumerate(g.flights):
+            sc, case = where[fl]
+            df = pd.DataFrame(rows[i, :n_valid[i]], columns=list(COLUMNS))
+            out[fl] = flight_status(STATUS_NAMES[int(status[i])], df, sc,
+                                    sc.airframe(case.plant))
+        del rows
+    return out
+
+
 def objectives(plan: TunePlan, res: dict, start: dict) -> np.ndarray:
     if plan.n_obj == 1:
         return total_cost(plan, res, start)[:, None]
@@ -619,13 +664,18 @@ def gains_table(plan: TunePlan, values: np.ndarray) -> dict:
     return table
 
 
-def gains_toml(plan: TunePlan, values: np.ndarray, cost: float, start_cost: float) -> str:
+def gains_toml(plan: TunePlan, values: np.ndarray | None, cost: float,
+               start_cost: float) -> str:
+    """The gains file; ``values=None``: no candidate beat the start gains, and
+    the file holds the start's controller table (the scenarios' own gains)."""
     from .common import toml_value
     lines = [f"# quadsmc tune: {plan.algorithm} best gains over {', '.join(plan.specs)}",
              f"# {len(plan.flights)} flights, pop {plan.pop}, {plan.gens} generations, "
-             f"seed {plan.seed}; cost {cost:.6g} (start gains {start_cost:.6g})",
+             f"seed {plan.seed}; cost {cost:.6g} (start gains {start_cost:.6g})"
+             + ("" if values is not None else "; no improvement: the start gains"),
              "# run: quadsmc run SCENARIO --gains best-gains.toml", "", "[controller]"]
-    for k, v in gains_table(plan, values).items():
+    table = gains_table(plan, values) if values is not None else dict(plan.controller)
+    for k, v in table.items():
         lines.append(f"{k} = {toml_value(v)}")
     return "\n".join(lines) + "\n"
 
@@ -685,54 +735,161 @@ def draw_pareto(plan: TunePlan, F_pop: np.ndarray, F_front: np.ndarray, best: np
 # --------------------------------------------------------------------------- #
 # running
 # --------------------------------------------------------------------------- #
-def _module_attr(module: str, qualname: str):
-    obj = importlib.import_module(module)
-    for part in qualname.split("."):
-        obj = getattr(obj, part)
-    return obj
+# --------------------------------------------------------------------------- #
+# checkpoints: data only (an NPZ of arrays and one JSON string), never code
+# --------------------------------------------------------------------------- #
+CHECKPOINT_KIND = "quadsmc-tune-checkpoint"
+_CK_ARRAYS = {"meta": "U", "X": "f", "F": "f", "cost": "f", "sizes": "i"}
+_RES_KEYS = ("tracking", "chattering", "effort", "penalty", "cost", "second", "t_end", "status")
 
 
-class _Pickler(pickle.Pickler):
-    """pymoo's decorated functions (a module attribute that is a closure
-    around the plain function, e.g. GA's ``comp_by_cv_and_fitness``) by name."""
+def _ck_error(path: Path, why: str) -> QuadsmcError:
+    return QuadsmcError(f"tune checkpoint '{path}': {why}; nothing in it was run: remove it "
+                        f"to start afresh, or name another --out")
 
-    def reducer_override(self, obj):
-        if isinstance(obj, types.FunctionType) and "<locals>" in obj.__qualname__:
-            for cell in obj.__closure__ or ():
-                try:
-                    f = cell.cell_contents
-                except ValueError:
-                    continue
-                if isinstance(f, types.FunctionType) and "<locals>" not in f.__qualname__:
-                    try:
-                        same = _module_attr(f.__module__, f.__qualname__) is obj
-                    except (ImportError, AttributeError):
-                        same = False
-                    if same:
-                        return _module_attr, (f.__module__, f.__qualname__)
-        return NotImplemented
+
+def _flight_arrays(d: dict) -> dict:
+    return {k: np.asarray(v, dtype=np.int64 if k == "status" else np.float64)
+            for k, v in d.items()}
 
 
 def _dumps(state: dict) -> bytes:
+    """The checkpoint: the candidates of every generation flown (X, their
+    objectives F and costs, the generation sizes) as arrays, and the tune's
+    bookkeeping (key, history, start and best flights) as one JSON string.
+    Resuming replays the algorithm's ask/tell on these numbers from its seed:
+    its random state is rebuilt, not stored."""
+    def listed(d):
+        return {k: np.asarray(v).tolist() for k, v in d.items()}
+    best = state["best"]
+    meta = {"kind": CHECKPOINT_KIND, "format": FORMAT, "key": state["key"],
+            "gen": state["gen"], "evals": state["evals"], "history": state["history"],
+            "start": listed(state["start"]), "elapsed_s": state["elapsed_s"],
+            "best": None if best is None else {
+                "x": np.asarray(best["x"]).tolist(), "gains": np.asarray(best["gains"]).tolist(),
+                "cost": best["cost"], "gen": best["gen"], "flights": listed(best["flights"])}}
+    n_var = state["n_var"]
+    arrays = {"meta": np.array(json.dumps(meta)),
+              "X": np.concatenate(state["X"]) if state["X"] else np.zeros((0, n_var)),
+              "F": np.concatenate(state["F"]) if state["F"] else np.zeros((0, state["n_obj"])),
+              "cost": np.concatenate(state["cost"]) if state["cost"] else np.zeros(0),
+              "sizes": np.array([len(x) for x in state["X"]], dtype=np.int64)}
     buf = io.BytesIO()
-    _Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL).dump(state)
+    np.savez(buf, **arrays)
     return buf.getvalue()
 
 
-def _load_checkpoint(path: Path, key: str):
-    """The checkpoint's state, or None (absent, unreadable or another tune's)."""
-    if not path.is_file():
+def _load_checkpoint(plan: "TunePlan", path: Path):
+    """The checkpoint's state (validated), ``(None, None)`` when absent,
+    ``(None, "another tune's")`` for another tune's; a file that is not a
+    checkpoint of this format, or does not replay, is an error."""
+    legacy = path.with_name(LEGACY_CHECKPOINT)
+    if legacy.exists():
+        raise _ck_error(legacy, "a pickle checkpoint (an older quadsmc's, or planted); "
+                                "quadsmc never loads pickles")
+    if not path.exists():
         return None, None
+    if not path.is_file():
+        raise _ck_error(path, "not a file")
     try:
-        with open(path, "rb") as f:
-            state = pickle.load(f)
-        if not isinstance(state, dict) or state.get("format") != FORMAT:
-            return None, "unreadable"
-    except Exception:  # noqa: BLE001 - torn or foreign: start afresh
-        return None, "unreadable"
-    if state.get("key") != key:
+        with np.load(path, allow_pickle=False) as z:
+            names = set(z.files)
+            if names != set(_CK_ARRAYS):
+                raise _ck_error(path, f"not a quadsmc tune checkpoint (arrays "
+                                      f"{', '.join(sorted(names)) or 'none'})")
+            arr = {k: z[k] for k in _CK_ARRAYS}
+    except QuadsmcError:
+        raise
+    except Exception as err:  # noqa: BLE001 - any unreadable file: one line
+        raise _ck_error(path, f"not a quadsmc tune checkpoint ({type(err).__name__})") from None
+    for k, kind in _CK_ARRAYS.items():
+        if arr[k].dtype.kind != kind:
+            raise _ck_error(path, f"array {k} has dtype {arr[k].dtype}")
+    try:
+        meta = json.loads(str(arr["meta"][()]) if arr["meta"].ndim == 0 else "")
+    except (json.JSONDecodeError, ValueError):
+        raise _ck_error(path, "its metadata is not JSON") from None
+    if not isinstance(meta, dict) or meta.get("kind") != CHECKPOINT_KIND:
+        raise _ck_error(path, "not a quadsmc tune checkpoint")
+    if meta.get("format") != FORMAT:
+        raise _ck_error(path, f"format {meta.get('format')!r}, this quadsmc reads {FORMAT}")
+    if meta.get("key") != plan.key:
         return None, "another tune's"
+    try:
+        state = _validated_state(plan, meta, arr)
+    except (KeyError, TypeError, ValueError) as err:
+        raise _ck_error(path, f"malformed ({err})") from None
     return state, None
+
+
+def _validated_state(plan: "TunePlan", meta: dict, arr: dict) -> dict:
+    n_var, n_fl = len(plan.params), len(plan.flights)
+    gen, evals = meta["gen"], meta["evals"]
+    if not (type(gen) is int and 0 <= gen <= plan.gens and type(evals) is int):
+        raise ValueError(f"generation {gen!r} of {plan.gens}")
+    X, F, cost, sizes = arr["X"], arr["F"], arr["cost"], arr["sizes"]
+    if sizes.shape != (gen,) or (sizes < 1).any() or int(sizes.sum()) != evals:
+        raise ValueError("generation sizes")
+    if X.shape != (evals, n_var) or F.shape != (evals, plan.n_obj) or cost.shape != (evals,):
+        raise ValueError("array shapes")
+    if not np.isfinite(X).all():
+        raise ValueError("non-finite candidates")
+
+    def flights(d):
+        if set(d) != set(_RES_KEYS):
+            raise ValueError("flight keys")
+        out = _flight_arrays(d)
+        if any(v.shape != (n_fl,) for v in out.values()):
+            raise ValueError("flight arrays")
+        return out
+    history = meta["history"]
+    if not isinstance(history, list) or len(history) != gen or any(
+            not isinstance(h, dict) or set(h) != set(HISTORY_COLUMNS) for h in history):
+        raise ValueError("history")
+    for h in history:
+        for c in HISTORY_COLUMNS:
+            if isinstance(h[c], bool) or not isinstance(h[c], (int, float)):
+                raise ValueError(f"history {c}")
+    best = meta["best"]
+    if best is not None:
+        best = {"x": np.asarray(best["x"], dtype=float), "gains": np.asarray(best["gains"],
+                                                                            dtype=float),
+                "cost": float(best["cost"]), "gen": int(best["gen"]),
+                "flights": flights(best["flights"])}
+        if best["x"].shape != (n_var,) or best["gains"].shape != (n_var,):
+            raise ValueError("best candidate")
+    elif gen:
+        raise ValueError("no best candidate after a generation")
+    start = flights(meta["start"])
+    elapsed = float(meta["elapsed_s"])
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    return {"key": plan.key, "gen": gen, "evals": evals, "history": history, "start": start,
+            "best": best, "elapsed_s": elapsed, "n_var": n_var, "n_obj": plan.n_obj,
+            "X": [X[offsets[g]:offsets[g + 1]].copy() for g in range(gen)],
+            "F": [F[offsets[g]:offsets[g + 1]].copy() for g in range(gen)],
+            "cost": [cost[offsets[g]:offsets[g + 1]].copy() for g in range(gen)]}
+
+
+def _tell(alg, pop, F: np.ndarray, cost: np.ndarray) -> None:
+    from pymoo.core.evaluator import Evaluator
+    from pymoo.problems.static import StaticProblem
+    Evaluator().eval(StaticProblem(alg.problem, F=F), pop)
+    pop.set("cost", cost)
+    alg.tell(infills=pop)
+
+
+def _replay(plan: "TunePlan", state: dict, path: Path):
+    """The algorithm after the checkpoint's generations: seeded afresh, each
+    generation asked and told the stored objectives; every asked candidate
+    must be the stored one, bit for bit (else the file was altered)."""
+    alg = make_algorithm(plan)
+    for g, (X, F, cost) in enumerate(zip(state["X"], state["F"], state["cost"])):
+        pop = alg.ask()
+        if not np.array_equal(pop.get("X"), X):
+            raise _ck_error(path, f"generation {g + 1} does not replay (the file was altered "
+                                  f"or written by another version)")
+        _tell(alg, pop, F, cost)
+    return alg
 
 
 def run_tune(plan: TunePlan, out: Path | None = None, progress=None,
@@ -752,7 +909,7 @@ def run_tune(plan: TunePlan, out: Path | None = None, progress=None,
 def _run_tune(plan: TunePlan, out: Path, progress) -> dict:
     t_start = time.perf_counter()
     ck = out / CHECKPOINT
-    state, why = _load_checkpoint(ck, plan.key)
+    state, why = on_out(out, _load_checkpoint, plan, ck)
     note = None
     if why is not None:
         note = f"the checkpoint in '{out}' is {why}: starting afresh"
@@ -761,31 +918,34 @@ def _run_tune(plan: TunePlan, out: Path, progress) -> dict:
         t0 = time.perf_counter()
         start = evaluate(plan, None)
         t_sim += time.perf_counter() - t0
-        state = {"format": FORMAT, "key": plan.key, "gen": 0, "evals": 0,
-                 "algorithm": make_algorithm(plan), "history": [],
+        state = {"key": plan.key, "gen": 0, "evals": 0, "history": [],
                  "start": {k: v[0] for k, v in start.items()},
-                 "best": None, "elapsed_s": 0.0}
+                 "best": None, "elapsed_s": 0.0, "n_var": len(plan.params),
+                 "n_obj": plan.n_obj, "X": [], "F": [], "cost": []}
+        alg = make_algorithm(plan)
+    else:
+        alg = _replay(plan, state, ck)
     resumed_at = state["gen"]
     if progress:
         progress(state["gen"], plan.gens, state["best"]["cost"] if state["best"] else None)
     kill_after = os.environ.get(KILL_AFTER_ENV)
-    alg = state["algorithm"]
     t_gens = time.perf_counter()
     while state["gen"] < plan.gens:
-        from pymoo.core.evaluator import Evaluator
-        from pymoo.problems.static import StaticProblem
-
         pop = alg.ask()
         X = pop.get("X")
+        if state["gen"] == 0:
+            # elitism: the start gains are a candidate of the first generation
+            assert any(np.array_equal(x, plan.start_x) for x in X), "start gains not asked"
         gains = decode(plan, X)
         t0 = time.perf_counter()
         res = evaluate(plan, gains)
         t_sim += time.perf_counter() - t0
         F = objectives(plan, res, state["start"])
         cost = total_cost(plan, res, state["start"])
-        Evaluator().eval(StaticProblem(alg.problem, F=F), pop)
-        pop.set("cost", cost)
-        alg.tell(infills=pop)
+        _tell(alg, pop, F, cost)
+        state["X"].append(np.array(X, dtype=float))
+        state["F"].append(np.array(F, dtype=float))
+        state["cost"].append(np.array(cost, dtype=float))
         i = int(np.argmin(cost))
         if state["best"] is None or cost[i] < state["best"]["cost"]:
             state["best"] = {"x": X[i].copy(), "gains": gains[i].copy(),
@@ -811,8 +971,14 @@ def _run_tune(plan: TunePlan, out: Path, progress) -> dict:
 
     best, start = state["best"], state["start"]
     start_cost = float(total_cost(plan, {k: v[None] for k, v in start.items()}, start)[0])
+    improved = best["cost"] < start_cost
+    if not improved:
+        # never worse than the start: the start gains are what is written
+        best = {"x": plan.start_x.copy(), "gains": np.array([p.start for p in plan.params]),
+                "cost": start_cost, "gen": 0, "flights": start}
     on_out(out, _atomic_write, out / GAINS_NAME,
-            gains_toml(plan, best["gains"], best["cost"], start_cost).encode())
+            gains_toml(plan, best["gains"] if improved else None, best["cost"],
+                       start_cost).encode())
     on_out(out, _atomic_write, out / HISTORY_NAME, _history_csv(state["history"]).encode())
     on_out(out, draw_convergence, plan, state["history"], start_cost, out / CONVERGENCE_NAME)
     front = None
@@ -829,7 +995,8 @@ def _run_tune(plan: TunePlan, out: Path, progress) -> dict:
             lines.append(",".join(repr(float(a)) for a in (*f, *v)))
         on_out(out, _atomic_write, out / PARETO_CSV, ("\n".join(lines) + "\n").encode())
         front = len(Ff)
-    from ..sim.layout import STATUS_NAMES
+    st_start = flight_statuses(plan, None)
+    st_best = flight_statuses(plan, best["gains"]) if improved else st_start
     summary = {
         "scenarios": plan.specs, "algorithm": plan.algorithm, "pop": plan.pop,
         "gens": plan.gens, "seed": plan.seed, "scale": plan.scale,
@@ -838,13 +1005,14 @@ def _run_tune(plan: TunePlan, out: Path, progress) -> dict:
                     "best": float(v)} for p, v in zip(plan.params, best["gains"])],
         "start_cost": start_cost, "best_cost": best["cost"], "best_gen": best["gen"],
         "reduction": 1.0 - best["cost"] / start_cost if start_cost > 0 else None,
+        "improved": bool(improved),
         "evals": state["evals"], "flights_flown": state["evals"] * len(plan.flights),
         "flights": [{**f, **{f"start_{k}": float(start[k][j]) for k in
                              ("cost", "tracking", "chattering", "penalty", "t_end")},
-                     "start_status": STATUS_NAMES[int(start["status"][j])],
+                     "start_status": st_start[j],
                      **{f"best_{k}": float(best["flights"][k][j]) for k in
                         ("cost", "tracking", "chattering", "penalty", "t_end")},
-                     "best_status": STATUS_NAMES[int(best["flights"]["status"][j])]}
+                     "best_status": st_best[j]}
                     for j, f in enumerate(plan.flights)],
         "pareto_front": front, "resumed_at_gen": resumed_at,
         "tune_s_total": state["elapsed_s"], "this_run_s": time.perf_counter() - t_start,
