@@ -11,14 +11,17 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
+from rich.text import Text
 
 from .errors import QuadsmcError
 
+# help text is plain (no Rich markup: "[controller]" and "[s]" stay as written)
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="quadsmc: robust control of quadrotor UAVs (thesis ASMC and beyond).",
-                  pretty_exceptions_enable=False)
-out_console = Console()
-err_console = Console(stderr=True)
+                  pretty_exceptions_enable=False, rich_markup_mode=None)
+# no emoji codes (":b:" stays ":b:"); user text is printed with markup=False or escaped
+out_console = Console(emoji=False)
+err_console = Console(stderr=True, emoji=False)
 
 
 def _fail(msg: str) -> None:
@@ -43,6 +46,31 @@ def _user_errors(scenario: str):
 
 _OOM = ("out of memory (the estimate before the run was too low): lower --max-memory, or "
         "shorten duration, raise log_dt, run fewer cases or candidates")
+
+
+def _md_cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _show_table(title: str, columns: list[str], rows: list[list[str]],
+                styles: list[list[str | None]] | None = None) -> None:
+    """A table of plain text (never markup): on a terminal a Rich table that
+    folds cells to fit its width; off a terminal (a pipe, a file) a Markdown
+    table, every cell whole."""
+    if not out_console.is_terminal:
+        lines = [f"**{_md_cell(title)}**", "",
+                 "| " + " | ".join(_md_cell(c) for c in columns) + " |",
+                 "|" + "|".join("---" for _ in columns) + "|"]
+        lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in rows]
+        out_console.print("\n".join(lines), markup=False, highlight=False, soft_wrap=True)
+        return
+    table = Table(title=Text(title))
+    for col in columns:
+        table.add_column(Text(col), overflow="fold")
+    for k, row in enumerate(rows):
+        st = styles[k] if styles else [None] * len(row)
+        table.add_row(*(Text(str(c), style=s or "") for c, s in zip(row, st)))
+    out_console.print(table)
 
 
 def _fmt(v) -> str:
@@ -88,19 +116,17 @@ def run(
     with _user_errors(scenario):
         summary = run_scenario(scenario, sets=set_ or [], mode=mode, out=out, gains=gains,
                                max_memory=_max_memory(max_memory))
-    table = Table(title=escape(f"{summary['scenario']} ({summary['mode']} mode)"))
-    for col in ("case", "status", "t_end", "z_ts[s]", "z_os[%]", "ex[m]", "ey[m]",
-                "epsi[rad]", "U1max[N]"):
-        table.add_column(col, overflow="fold")  # 'left-en…' would hide the status
+    rows = []
     for c in summary["cases"]:
         ch = c["channels"]
         g = lambda k, m: ch.get(k, {}).get(m)  # noqa: E731
-        table.add_row(escape(c["case"]), c["status"], _fmt(c["t_end"]),
-                      _fmt(g("z", "settling_time")), _fmt(g("z", "overshoot")),
-                      _fmt(g("x", "max_abs_error")), _fmt(g("y", "max_abs_error")),
-                      _fmt(g("psi", "max_abs_error")),
-                      _fmt(c["peaks"]["U1_max"]))
-    out_console.print(table)
+        rows.append([c["case"], c["status"], _fmt(c["t_end"]),
+                     _fmt(g("z", "settling_time")), _fmt(g("z", "overshoot")),
+                     _fmt(g("x", "max_abs_error")), _fmt(g("y", "max_abs_error")),
+                     _fmt(g("psi", "max_abs_error")), _fmt(c["peaks"]["U1_max"])])
+    _show_table(f"{summary['scenario']} ({summary['mode']} mode)",
+                ["case", "status", "t_end", "z_ts[s]", "z_os[%]", "ex[m]", "ey[m]",
+                 "epsi[rad]", "U1max[N]"], rows)
     out_console.print(f"z_ts: 2 % settling time, z_os: overshoot, e*: max |error| after "
                       f"t = {summary['t_from']} s; written to {summary['out']}",
                       markup=False, highlight=False, soft_wrap=True)
@@ -126,20 +152,18 @@ def reproduce(
         _fail(str(err))
     except MemoryError:
         _fail(_OOM)
-    table = Table(title="the thesis's claims, measured")
-    table.add_column("id")
-    table.add_column("claim")
-    for m in MODES:
-        table.add_column(f"{m}: measured")
-        table.add_column(m)
+    columns = ["id", "claim"] + [x for m in MODES for x in (f"{m}: measured", m)]
     colour = {"holds": "green", "does not hold": "red"}
+    rows, styles = [], []
     for c in res["claims"]:
-        cells = []
+        cells, st = [c["id"], c["claim"]], [None, None]
         for m in MODES:
             e = c["modes"][m]
-            cells += [e["value"], f"[{colour.get(e['verdict'], 'yellow')}]{e['verdict']}[/]"]
-        table.add_row(c["id"], c["claim"], *cells)
-    out_console.print(table)
+            cells += [e["value"], e["verdict"]]
+            st += [None, colour.get(e["verdict"], "yellow")]
+        rows.append(cells)
+        styles.append(st)
+    _show_table("the thesis's claims, measured", columns, rows, styles)
     if update_readme is not None:
         from .report.readme import update_readme as upd
         upd(update_readme, out)
@@ -151,12 +175,8 @@ def reproduce(
 def scenarios() -> None:
     """List the packaged scenarios."""
     from .scenarios import list_packaged
-    table = Table(title="packaged scenarios")
-    table.add_column("name")
-    table.add_column("description")
-    for name, desc in list_packaged().items():
-        table.add_row(name, desc)
-    out_console.print(table)
+    _show_table("packaged scenarios", ["name", "description"],
+                [[name, desc] for name, desc in list_packaged().items()])
 
 
 @app.command()
@@ -203,7 +223,9 @@ def sweep(
     st = res["status"]
     out_console.print(f"{res['cases']} cases ({res['ran']} run now, {res['reused']} from earlier "
                       f"parts): {st['finished']} finished, {st['diverged']} diverged, "
-                      f"{st['left-envelope']} left the envelope; results.parquet and "
+                      f"{st['left-envelope']} left the envelope, {st.get('grounded', 0)} "
+                      f"grounded, {st.get('saturated', 0)} saturated, "
+                      f"{st.get('off-track', 0)} off-track; results.parquet and "
                       f"robustness-map.png ({res['metric']}) in {res['out']} "
                       f"({res['total_s']:.1f} s, simulation {res['sim_s']:.1f} s)",
                       markup=False, highlight=False, soft_wrap=True)
@@ -314,17 +336,15 @@ def tune(
         raise typer.Exit(130)
     if res["note"]:
         err_console.print(f"note: {res['note']}", markup=False, highlight=False, soft_wrap=True)
-    table = Table(title=escape(f"tuned {plan.algorithm}: {', '.join(plan.specs)}"))
-    for col in ("param", "start", "low", "high", "best"):
-        table.add_column(col)
-    for p in res["params"]:
-        table.add_row(escape(p["name"]), *(_fmt(float(p[k])) for k in ("start", "low", "high",
-                                                                          "best")))
-    out_console.print(table)
+    _show_table(f"tuned {plan.algorithm}: {', '.join(plan.specs)}",
+                ["param", "start", "low", "high", "best"],
+                [[p["name"], *(_fmt(float(p[k])) for k in ("start", "low", "high", "best"))]
+                 for p in res["params"]])
     red = res["reduction"]
     files = "best-gains.toml, history.csv, convergence.png" + (
         ", pareto.png" if plan.algorithm == "nsga2" else "")
-    less = f" ({100 * red:.1f} % less)" if red is not None else ""
+    less = (" (no improvement: the start gains are written)" if not res.get("improved", True)
+            else f" ({100 * red:.1f} % less)" if red is not None else "")
     resumed = ("" if not res["resumed_at_gen"] else
                " (all from the checkpoint)" if res["resumed_at_gen"] == plan.gens else
                f" (resumed after generation {res['resumed_at_gen']})")
@@ -339,7 +359,7 @@ def main() -> None:
     try:
         app()
     except QuadsmcError as err:  # pragma: no cover - commands catch their own
-        err_console.print(f"error: {err}")
+        err_console.print(f"error: {err}", markup=False, highlight=False, soft_wrap=True)
         sys.exit(2)
 
 

@@ -257,12 +257,31 @@ FLIGHT_CHANNELS = {
 }
 
 
+STEP_METRICS = ("settling_time", "overshoot", "rise_time")
+
+
+def is_step_channel(ref) -> bool:
+    """A channel whose reference is constant over the flight is a step
+    channel; one whose reference moves is a tracking channel."""
+    ref = np.asarray(ref, dtype=float)
+    return bool(ref.size == 0 or np.all(ref == ref[0]))
+
+
+def channel_kinds(df) -> dict[str, str]:
+    """``{channel: "step" | "tracking"}`` from the logged references."""
+    return {ch: "step" if is_step_channel(df[rcol].to_numpy()) else "tracking"
+            for ch, (_, rcol, _) in FLIGHT_CHANNELS.items()}
+
+
 def flight_metrics(df, band: float = 0.02, t_from: float = 1.0) -> dict[str, dict[str, float]]:
     """:func:`channel_metrics` of every channel of a trajectory table.
 
-    The settling band of z is ``band`` times the step; for the tracking
-    channels (x, y, phi, theta, psi) it is ``band`` in metres or radians
-    (scale 1).  Error metrics use the window ``t >= t_from``."""
+    Step metrics (settling time, overshoot, rise time) only on step channels
+    (a constant reference, :func:`is_step_channel`); on tracking channels they
+    are ``nan`` (null in JSON): a step response of a moving reference means
+    nothing.  The settling band of a step is ``band`` times the step (z) or
+    ``band`` in metres or radians (scale 1) on x, y and the angles.  Error
+    metrics use the window ``t >= t_from``."""
     t = df["t"].to_numpy()
     out: dict[str, dict[str, float]] = {}
     if len(t) < 2:
@@ -273,5 +292,8 @@ def flight_metrics(df, band: float = 0.02, t_from: float = 1.0) -> dict[str, dic
         m = channel_metrics(t, y, ref, u=u, band=band, t_from=t_from)
         if ch != "z":
             m["settling_time"] = settling_time(t, y, ref, band=band, scale=1.0)
+        if not is_step_channel(ref):
+            for k in STEP_METRICS:
+                m[k] = math.nan
         out[ch] = m
     return out

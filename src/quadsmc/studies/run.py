@@ -12,22 +12,47 @@ from .common import toml_value
 from ..io import write_csv, write_json
 from .. import memory, outputs
 from ..metrics import flight_metrics
-from ..scenarios.schema import Scenario, load
+from ..columns import columns_json
+from ..scenarios.schema import Scenario, load, scenario_toml
 from ..sim.runner import SimResult, simulate
 
 
-def case_summary(r: SimResult) -> dict:
+def case_summary(r: SimResult, overrides: dict | None = None) -> dict:
+    """metrics.json of one flight (keys documented in quadsmc.columns and
+    docs/outputs.md).  ``status`` is :func:`quadsmc.status.flight_status`,
+    ``kernel_status`` the kernel's; ``plant`` the plant's actual overrides
+    ([params] merged with the case's plant table); ``overrides`` what changed
+    the scenario file (the --set list, the gains file)."""
+    from ..metrics import channel_kinds
+    from ..status import flight_status
     sc = r.scenario
     d = r.data
+    plant = {**sc.params.overrides(), **r.plant}
     peaks = {f"{c}_max": float(d[c].max()) if len(d) else None for c in ("U1", "U2", "U3", "U4")}
     peaks.update({f"{c}_min": float(d[c].min()) if len(d) else None for c in ("U1", "U2", "U3", "U4")})
+    kinds = channel_kinds(d) if len(d) else {}
     return {"scenario": sc.name, "case": r.case, "mode": sc.mode, "model": sc.setting("model"),
             "actuator": sc.setting("actuator"), "controller": sc.controller.name,
             "adaptive_law": sc.controller.adaptive_law if sc.controller.name == "asmc" else "fixed",
-            "status": r.status, "t_end": r.t_end, "duration": sc.duration, "seed": r.seed,
-            "plant": r.plant, "t_from": sc.metrics.t_from, "band": sc.metrics.band,
+            "status": flight_status(r.status, d, sc, sc.airframe(r.plant)),
+            "kernel_status": r.status, "t_end": r.t_end, "duration": sc.duration,
+            "seed": r.seed, "plant": plant,
+            "overrides": dict(overrides or {"set": [], "gains_file": None}),
+            "t_from": sc.metrics.t_from, "band": sc.metrics.band,
             "peaks": peaks,
+            "step_channels": [c for c, k in kinds.items() if k == "step"],
+            "tracking_channels": [c for c, k in kinds.items() if k == "tracking"],
             "channels": flight_metrics(d, band=sc.metrics.band, t_from=sc.metrics.t_from)}
+
+
+def case_scenario(sc: Scenario, case: str) -> Scenario:
+    """The scenario that flies only ``case`` (itself when it has no [[cases]])."""
+    if not sc.cases:
+        return sc
+    from ..scenarios.schema import scenario_data, validate
+    data = scenario_data(sc)
+    data["cases"] = [c for c in data["cases"] if c["name"] == case]
+    return validate(data, sc.name)
 
 
 def default_out(sc: Scenario) -> Path:
@@ -35,10 +60,11 @@ def default_out(sc: Scenario) -> Path:
     return outputs.default_out("runs", sc.name, sc.mode)
 
 
-def write_results(results: list[SimResult], out) -> list[dict]:
-    """trajectory.csv + metrics.json per case; several cases get sub-folders.
+def write_results(results: list[SimResult], out, overrides: dict | None = None) -> list[dict]:
+    """trajectory.csv + metrics.json + columns.json + scenario.toml per case;
+    several cases get sub-folders.
     ``out``: an open :class:`quadsmc.outputs.Output` (or a path: opened here)."""
-    summaries = [case_summary(r) for r in results]
+    summaries = [case_summary(r, overrides) for r in results]
     if not isinstance(out, outputs.Output):
         with outputs.open_output(out, "run") as o:
             return _write(results, summaries, o)
@@ -52,6 +78,10 @@ def _write(results, summaries, o) -> list[dict]:
             folder.mkdir(exist_ok=True)
             write_csv(folder / "trajectory.csv", r.data)
             write_json(folder / "metrics.json", s)
+            write_json(folder / "columns.json", columns_json())
+            # the resolved scenario of this flight: quadsmc run FOLDER/scenario.toml flies it
+            (folder / "scenario.toml").write_text(
+                scenario_toml(case_scenario(r.scenario, r.case)))
     return summaries
 
 
@@ -122,13 +152,16 @@ def run_scenario(name_or_path: str, sets: list[str] | None = None, mode: str | N
                  out: Path | None = None, gains: Path | None = None,
                  max_memory=None) -> dict:
     # a gains file first: --set overrides it
-    sets = (gains_sets(gains) if gains is not None else []) + list(sets or [])
+    user_sets = list(sets or [])
+    sets = (gains_sets(gains) if gains is not None else []) + user_sets
+    overrides = {"set": user_sets, "gains_file": str(gains) if gains is not None else None,
+                 "gains_set": sets[:len(sets) - len(user_sets)]}
     sc = load(name_or_path, sets=sets, mode=mode)
     check_cases(sc)
     check_memory(sc, max_memory)
     out = Path(out) if out is not None else default_out(sc)
     with outputs.open_output(out, "run") as o:     # checked, locked, writable
         results = simulate(sc)
-        summaries = write_results(results, o)
+        summaries = write_results(results, o, overrides)
     return {"scenario": sc.name, "mode": sc.mode, "out": str(out), "t_from": sc.metrics.t_from,
             "cases": summaries}

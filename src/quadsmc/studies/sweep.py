@@ -37,6 +37,11 @@ is computed from that log (``band`` and ``t_from`` from the scenario's
 a flight that diverged or left the envelope the metrics cover its valid part;
 ``t_end`` is the time of its last logged sample.
 
+Status: :func:`quadsmc.status.flight_status` of each case (the kernel's
+``finished``/``diverged``/``left-envelope``, and ``grounded``, ``saturated``,
+``off-track`` judged on the trajectory); the map marks every case whose status
+is not ``finished`` as failed.
+
 Resuming: every finished chunk of cases is written atomically (a temporary
 name, then ``os.replace``) as ``DIR/.parts/<key>/part-<first case>.parquet``,
 where ``key`` is a hash of the sweep's definition (the resolved scenario, the
@@ -65,6 +70,7 @@ from ..errors import QuadsmcError
 from ..io import atomic_file, on_out, save_png
 from .. import memory, outputs
 from .common import LOG_BUDGET, SWEEP_LOG_DT, source_hash, timing, toml_value
+from ..status import STATUSES
 
 DEFAULT_CHUNK = 256          # vehicles per batch
 MC_MASS = 0.2                # mass factor uniform in [1 - MC_MASS, 1 + MC_MASS]
@@ -260,7 +266,7 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
         raise QuadsmcError(f"{n_cases} cases: too many (at most {MAX_CASES:,} per sweep)")
     memory.check(sweep_bytes(n_cases), max_memory, f"sweep of {n_cases} cases",
                  "fewer grid points or Monte Carlo draws")
-    raw = load(scenario, sets=sets, mode=mode)
+    raw = load(scenario, sets=sets, mode=mode, shadow_check=False)   # its cases are not swept
     sc = validate({**raw.model_dump(), "cases": [],
                    "log_dt": SWEEP_LOG_DT if raw.dt < SWEEP_LOG_DT else None}, scenario)
     base = build_batch(sc)
@@ -401,8 +407,10 @@ def chunk_batch(plan: Plan, idx: np.ndarray):
 def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
     """Run the cases ``idx``; their parameter rows with status and metrics."""
     from ..metrics import flight_metrics
+    from ..params import AIRFRAME_FIELDS, Airframe
     from ..sim.layout import COLUMNS, STATUS_NAMES
     from ..sim.runner import run_batch
+    from ..status import flight_status
 
     b = chunk_batch(plan, idx)
     rows, status, n_valid = run_batch(b, log=True)
@@ -413,10 +421,12 @@ def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
     for j, i in enumerate(idx):
         sc_c = plan.combos[plan.combo_of_case[i]]
         nv = int(n_valid[j])
-        st.append(STATUS_NAMES[int(status[j])])
         if nv:
             out["t_end"][j] = rows[j, nv - 1, 0]
         df = pd.DataFrame(rows[j, :nv], columns=cols)
+        # the kernel's status judged on the trajectory (grounded, saturated, off-track)
+        af = Airframe.model_construct(**dict(zip(AIRFRAME_FIELDS, plan.P[i].tolist())))
+        st.append(flight_status(STATUS_NAMES[int(status[j])], df, sc_c, af))
         m = flight_metrics(df, band=sc_c.metrics.band, t_from=sc_c.metrics.t_from)
         for ch, d in m.items():
             for k, v in d.items():
@@ -543,8 +553,7 @@ def _run_sweep(plan: Plan, out: Path, chunk: int, metric: str, progress) -> dict
     counts = results["status"].value_counts().to_dict()
     return {"scenario": plan.scenario.name, "mode": plan.scenario.mode, "out": str(out),
             "cases": n, "ran": int(len(todo)), "reused": n_before, "chunks": n_chunks,
-            "status": {s: int(counts.get(s, 0)) for s in ("finished", "diverged",
-                                                            "left-envelope")},
+            "status": {s: int(counts.get(s, 0)) for s in STATUSES},
             "metric": metric, "sim_s": t_sim, "total_s": time.perf_counter() - t_start,
             "results": str(out / RESULTS_NAME), "map": str(out / MAP_NAME)}
 
@@ -679,7 +688,8 @@ def draw_map(results: pd.DataFrame, plan: Plan, metric: str, path: Path) -> None
             axp.scatter(xp[fx], yp[fy], marker="x", c="black", s=36, linewidths=1.2,
                         zorder=3)
             legend.append(Line2D([], [], marker="x", color="black", ls="",
-                                 label="diverged or left the envelope"
+                                 label="failed (diverged, left the envelope, grounded, saturated "
+                                       "or off-track)"
                                  + (" (any case of the cell)" if per_cell > 1 else "")))
         if inf.any():
             legend.append(Patch(color="#e41a1c", label="never settled (inf)"))
@@ -709,7 +719,7 @@ def draw_map(results: pd.DataFrame, plan: Plan, metric: str, path: Path) -> None
             lo = np.nanmin(Y[np.isfinite(Y)]) if np.isfinite(Y).any() else 0.0
             axp.scatter(xp[F], np.full(F.sum(), lo), marker="x", c="#e41a1c", s=50, zorder=3)
             legend.append(Line2D([], [], marker="x", color="#e41a1c", ls="",
-                                 label="diverged or left the envelope"))
+                                 label="failed (see status)"))
         if np.isinf(Y).any():
             for x in xp[np.isinf(Y)]:
                 axp.axvline(x, color="#e41a1c", alpha=0.3)
@@ -726,7 +736,7 @@ def draw_map(results: pd.DataFrame, plan: Plan, metric: str, path: Path) -> None
         axp.hist(fv, bins=min(50, max(5, int(np.sqrt(len(fv)) or 5))), color="#1f77b4")
         axp.set_xlabel(label)
         axp.set_ylabel("cases")
-        title += (f"\n{int((~ok).sum())} of {len(results)} diverged or left the envelope; "
+        title += (f"\n{int((~ok).sum())} of {len(results)} failed (status not finished); "
                   f"{int(len(v) - len(fv))} without a finite value")
     axp.set_title(title)
     if legend:

@@ -448,6 +448,10 @@ def flight_terms(rows: np.ndarray, n_valid: np.ndarray, t_from: np.ndarray) -> d
         peak = np.max(np.where(valid, (z - r[:, None]) * np.sign(d)[:, None], -np.inf), axis=1)
         out["os_z"] = np.where(d != 0, 100.0 * np.maximum(peak, 0.0) / np.abs(d), 0.0)
         out["os_z"] = np.where(n_valid >= 2, out["os_z"], np.nan)
+        # a step metric: only where z's reference is constant (a step channel)
+        zr = rows[:, :, COL["z_ref"]]
+        const = np.all(np.where(valid, zr == zr[:, :1], True), axis=1)
+        out["os_z"] = np.where(const, out["os_z"], np.nan)
     out["t_end"] = np.where(n_valid > 0, t[rix, last], 0.0)
     return out
 

@@ -1,0 +1,114 @@
+"""What the files of a run hold: every ``trajectory.csv`` column and every
+``metrics.json`` key, with its unit and meaning.  ``quadsmc run`` writes
+:func:`columns_json` as ``columns.json`` beside each trajectory;
+``docs/outputs.md`` is the same text for people (a test keeps them in step).
+"""
+
+from __future__ import annotations
+
+from .sim.layout import COLUMNS
+from .state import CHANNELS
+
+_ANGLE = {"phi": "roll", "theta": "pitch", "psi": "yaw"}
+
+
+def trajectory_columns() -> dict[str, dict[str, str]]:
+    """``{column: {"unit": ..., "meaning": ...}}`` for every trajectory column."""
+    out: dict[str, dict[str, str]] = {
+        "t": {"unit": "s", "meaning": "time of the sample"}}
+    for c in ("x", "y", "z"):
+        out[c] = {"unit": "m", "meaning": f"position {c}, world frame (z up)"}
+    for c, name in _ANGLE.items():
+        out[c] = {"unit": "rad", "meaning": f"{name} angle (ZYX Euler)"}
+    for c in ("x", "y", "z"):
+        out[f"d{c}"] = {"unit": "m/s", "meaning": f"velocity d{c}/dt, world frame"}
+    for c, name in _ANGLE.items():
+        out[f"d{c}"] = {"unit": "rad/s", "meaning": f"{name} angle rate d{c}/dt"}
+    out["U1"] = {"unit": "N", "meaning": "collective thrust the controller commands (3.32)"}
+    for k, name in ((2, "roll"), (3, "pitch"), (4, "yaw")):
+        out[f"U{k}"] = {"unit": "N m", "meaning": f"{name} torque the controller commands (3.32)"}
+    for k in range(1, 5):
+        out[f"w{k}"] = {"unit": "rad/s", "meaning": f"rotor {k} speed (plus configuration; "
+                                                   f"0 in ideal mode without rotors)"}
+    for c in ("x", "y", "z"):
+        out[f"{c}_ref"] = {"unit": "m", "meaning": f"reference position {c}"}
+    for c, name in _ANGLE.items():
+        out[f"{c}_ref"] = {"unit": "rad", "meaning": f"desired {name} angle ({c}_ref of psi "
+                                                     f"from the reference, phi/theta from the "
+                                                     f"position loop)"}
+    unit = {"phi": "rad", "theta": "rad", "psi": "rad", "z": "m", "x": "m", "y": "m"}
+    for c in CHANNELS:
+        out[f"gamma_{c}"] = {"unit": "-", "meaning": f"adaptive switching gain Gamma of "
+                                                    f"channel {c} (controller state)"}
+    for c in CHANNELS:
+        out[f"s_{c}"] = {"unit": f"{unit[c]}/s", "meaning": f"sliding variable s of channel "
+                                                            f"{c} (lam e + de + ki I)"}
+    out["U1_applied"] = {"unit": "N", "meaning": "collective thrust the actuator applied "
+                                                 "(after rotor limits)"}
+    for k in (2, 3, 4):
+        out[f"U{k}_applied"] = {"unit": "N m", "meaning": f"torque U{k} the actuator applied "
+                                                         f"(after rotor limits)"}
+    out["ax_cmd"] = {"unit": "m/s^2", "meaning": "x acceleration the position loop asks for"}
+    out["ay_cmd"] = {"unit": "m/s^2", "meaning": "y acceleration the position loop asks for"}
+    out["m_hat"] = {"unit": "kg", "meaning": "the controller's mass estimate"}
+    out["saturated"] = {"unit": "0/1", "meaning": "1 where the actuator command was clipped "
+                                                  "(rotor limits) at this sample"}
+    missing = [c for c in COLUMNS if c not in out]
+    assert not missing, f"undocumented trajectory columns {missing}"
+    return {c: out[c] for c in COLUMNS}
+
+
+#: channel metrics: (unit of a position channel, of an angle channel, meaning)
+CHANNEL_METRICS = {
+    "settling_time": ("s", "s", "step channels only: first time after which |y - ref| stays "
+                                "within band x step size to the end (inf: never, null in JSON)"),
+    "overshoot": ("%", "%", "step channels only: peak beyond the final reference, percent of "
+                            "the step"),
+    "rise_time": ("s", "s", "step channels only: 10 % to 90 % of the step"),
+    "steady_state_error": ("m", "rad", "|mean(ref - y)| over the last second"),
+    "max_abs_error": ("m", "rad", "max |ref - y| over t >= t_from"),
+    "rmse": ("m", "rad", "root-mean-square of ref - y over t >= t_from"),
+    "iae": ("m s", "rad s", "integral of |ref - y| dt over t >= t_from"),
+    "itae": ("m s^2", "rad s^2", "integral of t |ref - y| dt over t >= t_from"),
+    "effort": ("N^2 s", "(N m)^2 s", "integral of u^2 dt over t >= t_from (u: U1 for z, "
+                                     "U2/U3/U4 for phi/theta/psi)"),
+    "chattering": ("N/s", "N m/s", "total variation of u per second over t >= t_from"),
+}
+
+METRICS_KEYS = {
+    "scenario": ("-", "scenario name"),
+    "case": ("-", "case name (the scenario's name when it has no [[cases]])"),
+    "mode": ("-", "ideal | physical"),
+    "model": ("-", "plant model: reduced | newton-euler"),
+    "actuator": ("-", "ideal | rotors"),
+    "controller": ("-", "controller name"),
+    "adaptive_law": ("-", "integral | proportional | fixed"),
+    "status": ("-", "finished | diverged | left-envelope | grounded | saturated | off-track "
+                    "(see docs/outputs.md; quadsmc.status)"),
+    "kernel_status": ("-", "what the simulation kernel reported: finished | diverged | "
+                           "left-envelope"),
+    "t_end": ("s", "time of the last logged sample"),
+    "duration": ("s", "the scenario's duration"),
+    "seed": ("-", "seed of every random draw (sensor noise)"),
+    "plant": ("SI", "the plant's overrides of the airframe preset: [params] merged with the "
+                    "case's plant table"),
+    "overrides": ("-", "what changed the scenario file: the --set list (gains-file entries "
+                       "first) and the gains file"),
+    "t_from": ("s", "start of the error window of the metrics"),
+    "band": ("-", "settling band (fraction of the step; m or rad on tracking channels)"),
+    "peaks": ("N, N m", "U1..U4 maxima and minima (U*_max, U*_min)"),
+    "step_channels": ("-", "channels whose reference is constant: step metrics"),
+    "tracking_channels": ("-", "channels whose reference moves: no step metrics"),
+    "channels": ("-", "per channel (x, y, z, phi, theta, psi) the metrics of "
+                      "CHANNEL_METRICS"),
+}
+
+
+def columns_json() -> dict:
+    """The content of ``columns.json``."""
+    return {
+        "trajectory.csv": trajectory_columns(),
+        "metrics.json": {k: {"unit": u, "meaning": m} for k, (u, m) in METRICS_KEYS.items()},
+        "metrics.json channels": {k: {"unit_position": p, "unit_angle": a, "meaning": m}
+                                  for k, (p, a, m) in CHANNEL_METRICS.items()},
+    }
