@@ -87,7 +87,8 @@ def test_run_writes_trajectory_and_metrics(tmp_path):
     p = ok(quadsmc(tmp_path, "run", "thesis-nominal", "--set", "duration=0.5", "--out", "D"))
     assert "finished" in p.stdout and "written to D" in p.stdout
     d = tmp_path / "D"
-    assert sorted(x.name for x in d.iterdir()) == ["metrics.json", "trajectory.csv"]
+    assert sorted(x.name for x in d.iterdir()) == ["columns.json", "metrics.json",
+                                                   "scenario.toml", "trajectory.csv"]
     assert leftovers(tmp_path) == []
 
     header = (d / "trajectory.csv").read_text().splitlines()[0].split(",")
@@ -328,7 +329,8 @@ def test_good_rerun_replaces_the_folder_whole(tmp_path):
     assert sorted(x.name for x in d.iterdir()) == sorted(CASES["thesis-wind"])
     # a one-case run over a several-case one: no stale sub-folders stay behind
     ok(quadsmc(tmp_path, "run", "thesis-nominal", "--set", "duration=0.1", "--out", "D"))
-    assert sorted(x.name for x in d.iterdir()) == ["metrics.json", "trajectory.csv"]
+    assert sorted(x.name for x in d.iterdir()) == ["columns.json", "metrics.json",
+                                                   "scenario.toml", "trajectory.csv"]
     df, m = read_run(d)
     assert m["t_end"] == pytest.approx(0.1) and df["t"].iloc[-1] == pytest.approx(0.1)
     # and back: no stale top-level files

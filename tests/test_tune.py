@@ -174,7 +174,7 @@ def test_killed_tune_resumes_to_the_uninterrupted_result(tmp_path):
                 env=_env(**{KILL_AFTER_ENV: "1"}))
     assert p.returncode == -9, (p.returncode, p.stderr)         # SIGKILLed after gen 1
     k = tmp_path / "K"
-    assert (k / "checkpoint.pkl").is_file() and not (k / "best-gains.toml").exists()
+    assert (k / "checkpoint.npz").is_file() and not (k / "best-gains.toml").exists()
     assert len(pd.read_csv(k / "history.csv")) == 1
     assert not [f for f in k.iterdir() if f.name.startswith(".tmp-")]
     p = ok(quadsmc(tmp_path, "tune", *TINY, "--seed", "5", "--out", "K"))
