@@ -226,7 +226,8 @@ def test_run_takes_the_gains_file_and_reproduces_the_cost(tmp_path):
 
 
 def test_bad_input_is_one_line_and_exit_2(tmp_path):
-    base = ["tune", "physical-nominal", "--pop", "4", "--gens", "1", "--set", "duration=0.1"]
+    base = ["tune", "physical-nominal", "--pop", "4", "--gens", "1", "--set", "duration=0.1",
+            "--set", "metrics.t_from=0.05"]     # a cost window inside the 0.1 s flight
     for args, words in (
             (["--params", "lam.q", "--bounds", "1:2"], ("--params lam.q", "unknown channel")),
             (["--params", "nope", "--bounds", "1:2"], ("unknown gain",)),

@@ -576,7 +576,8 @@ def flight_cost_from_metrics(summary: dict, weights: Weights = Weights()) -> dic
     tracking = (g("x", "itae") + g("y", "itae") + g("z", "itae") + weights.w_psi * g("psi", "itae")
                 + weights.w_os * g("z", "overshoot"))
     chat = g("phi", "chattering") + g("theta", "chattering") + g("psi", "chattering")
-    failed = summary["status"] != "finished"
+    # the tune's failure penalty follows the kernel's status (what its batches see)
+    failed = summary.get("kernel_status", summary["status"]) != "finished"
     penalty = (weights.fail_penalty + weights.fail_per_s
                * max(summary["duration"] - summary["t_end"], 0.0)) if failed else 0.0
     return {"tracking": tracking, "chattering": chat, "penalty": penalty,
