@@ -133,7 +133,13 @@ def run_batch(b: Batch, reference: bool = False, log: bool = True):
     valid rows (``log=False``: no rows are kept, n_valid counts them)."""
     n = b.x0.shape[0]
     n_log = b.n_steps // b.log_every + 1 if (b.log_every > 0 and log) else 0
-    rows = np.full((n, n_log, N_COL), np.nan)
+    try:
+        rows = np.full((n, n_log, N_COL), np.nan)
+    except (MemoryError, ValueError):
+        # the callers estimate this first (quadsmc.memory); a one-line error, not a traceback
+        raise QuadsmcError(f"kernel log of {n} vehicle(s) x {n_log} rows x {N_COL} columns "
+                           f"({n * n_log * N_COL * 8 / 2 ** 30:.3g} GB): not enough memory; "
+                           f"shorten duration, raise log_dt or run fewer cases") from None
     status = np.zeros(n, dtype=np.int64)
     n_valid = np.zeros(n, dtype=np.int64)
     fn = simulate_batch.py_func if reference else simulate_batch

@@ -15,6 +15,7 @@ from pathlib import Path
 from ..errors import QuadsmcError
 
 PACKAGE = "quadsmc_benchmarks"
+BENCH_FILE = "bench.json"
 
 
 def benchmarks_dir() -> Path:
@@ -47,13 +48,15 @@ def load_benchmarks():
 def run_bench(out: Path, quick: bool = False, progress=None) -> tuple[dict, list]:
     """Run the benchmark (``quick``: the tiny smoke-test configuration), write
     ``out/bench.json``; return its content and what to print."""
+    from .. import outputs
     bm = load_benchmarks()
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise QuadsmcError(f"output folder '{out}': exists and is not a folder")
     cfg = bm.QUICK if quick else bm.Config()
-    try:
-        res = bm.run(out, cfg, progress=progress)
-    except OSError as err:
-        raise QuadsmcError(f"output folder '{out}': {err.strerror or err}") from None
+    # checked (not a foreign folder, writable), locked, its manifest written first
+    with outputs.open_output(out, "bench") as o:
+        o.claim([BENCH_FILE])
+        try:
+            res = bm.run(out, cfg, progress=progress)
+        except OSError as err:
+            raise QuadsmcError(f"output folder '{out}': {err.strerror or err}") from None
     return res, bm.tables(res)

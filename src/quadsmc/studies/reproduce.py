@@ -9,7 +9,8 @@ from pathlib import Path
 import pandas as pd
 from rich.progress import Progress
 
-from ..io import atomic_dir, write_json
+from ..io import write_json
+from .. import memory, outputs
 from .run import case_summary
 from ..scenarios import load
 from ..sim.runner import simulate
@@ -40,13 +41,30 @@ MODE_NOTES = {
 }
 
 
+def _jobs(scenarios, modes):
+    jobs = [(s, m) for s in scenarios for m in modes]
+    if "physical" in modes:
+        jobs += [(PHYSICAL_ASMC[s], "physical") for s in scenarios if s in PHYSICAL_ASMC]
+    return jobs
+
+
+def check_memory(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES,
+                 max_memory=None) -> None:
+    """Refuse before any simulation if every job's trajectories (all are held
+    until the figures are drawn) would not fit."""
+    from ..sim.runner import build_batch
+    sets = [f"duration={QUICK_DURATION}"] if quick else []
+    need = sum(memory.log_bytes(build_batch(load(s, sets=sets, mode=m)))
+               for s, m in _jobs(scenarios, modes))
+    memory.check(memory.RUN_COPIES * need, max_memory, "reproduce (every thesis scenario, "
+                 "both modes)", "--quick runs short horizons")
+
+
 def run_all(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES, progress=None):
     """results[scenario][mode] -> list of SimResult."""
     results: dict[str, dict[str, list]] = {}
     sets = [f"duration={QUICK_DURATION}"] if quick else []
-    jobs = [(s, m) for s in scenarios for m in modes]
-    if "physical" in modes:
-        jobs += [(PHYSICAL_ASMC[s], "physical") for s in scenarios if s in PHYSICAL_ASMC]
+    jobs = _jobs(scenarios, modes)
     task = progress.add_task("simulating", total=len(jobs)) if progress else None
     for scen, mode in jobs:
         if progress:
@@ -104,14 +122,25 @@ def metrics_table(results) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def reproduce(out: Path, quick: bool = False, show_progress: bool = True) -> dict:
+def reproduce(out: Path, quick: bool = False, show_progress: bool = True,
+              max_memory=None) -> dict:
+    """The memory and the output folder (not a foreign folder, writable,
+    locked) are checked before any simulation; the files are written beside
+    it and moved in at the end (only the files of an earlier reproduce's
+    manifest are replaced)."""
+    check_memory(quick=quick, max_memory=max_memory)
+    with outputs.open_output(Path(out), "reproduce") as o:
+        return _reproduce(o, out, quick, show_progress)
+
+
+def _reproduce(o, out, quick: bool, show_progress: bool) -> dict:
     from ..report.figures import FIGURE_IDS, write_figures
     t0 = time.perf_counter()
     with Progress(disable=not show_progress, transient=False) as progress:
         results = run_all(quick=quick, progress=progress)
         t_sim = time.perf_counter() - t0
         task = progress.add_task("figures, claims", total=1)
-        with atomic_dir(Path(out)) as tmp:
+        with o.replace() as tmp:
             figs = write_figures(results, tmp)
             claims = evaluate_claims(claim_view(results), CLAIM_MODES, FIGURE_IDS)
             tuning = None if quick else tuned_c2(tmp / "tune-c2")
