@@ -62,6 +62,11 @@ def leftovers(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if ".tmp-" in p.name or ".old-" in p.name)
 
 
+def listing(folder: Path) -> list[str]:
+    """The folder's entries less the manifest quadsmc writes in every output folder."""
+    return sorted(x.name for x in folder.iterdir() if x.name != ".quadsmc-manifest.json")
+
+
 def read_run(folder: Path) -> tuple[pd.DataFrame, dict]:
     assert (folder / "trajectory.csv").is_file(), f"no trajectory.csv in {folder}"
     assert (folder / "metrics.json").is_file(), f"no metrics.json in {folder}"
@@ -87,7 +92,7 @@ def test_run_writes_trajectory_and_metrics(tmp_path):
     p = ok(quadsmc(tmp_path, "run", "thesis-nominal", "--set", "duration=0.5", "--out", "D"))
     assert "finished" in p.stdout and "written to D" in p.stdout
     d = tmp_path / "D"
-    assert sorted(x.name for x in d.iterdir()) == ["columns.json", "metrics.json",
+    assert listing(d) == ["columns.json", "metrics.json",
                                                    "scenario.toml", "trajectory.csv"]
     assert leftovers(tmp_path) == []
 
@@ -142,7 +147,7 @@ def test_run_without_out_uses_the_default_folder(tmp_path):
 def test_cases_get_one_folder_each(tmp_path, scenario):
     p = ok(quadsmc(tmp_path, "run", scenario, *SHORT, "--out", "D"))
     d = tmp_path / "D"
-    assert sorted(x.name for x in d.iterdir()) == sorted(CASES[scenario])
+    assert listing(d) == sorted(CASES[scenario])
     assert leftovers(tmp_path) == []
     for case in CASES[scenario]:
         assert case in p.stdout
@@ -293,7 +298,7 @@ def test_out_folder_of_other_files_is_refused(tmp_path):
     (tmp_path / "docs").mkdir()
     (tmp_path / "docs" / "thesis.pdf").write_text("not a run\n")
     p = quadsmc(tmp_path, "run", "thesis-nominal", *SHORT, "--out", "docs")
-    assert_one_line_error(p, ["docs", "metrics.json"])
+    assert_one_line_error(p, ["docs", "not written by quadsmc"])
     assert (tmp_path / "docs" / "thesis.pdf").read_text() == "not a run\n"
     assert leftovers(tmp_path) == []
 
@@ -312,7 +317,7 @@ def test_failed_run_keeps_the_previous_results(tmp_path):
     ok(quadsmc(tmp_path, "run", "thesis-nominal", *SHORT, "--out", "D"))
     d = tmp_path / "D"
     before = snapshot(d)
-    assert set(before) == {"trajectory.csv", "metrics.json"}
+    assert {"trajectory.csv", "metrics.json", ".quadsmc-manifest.json"} <= set(before)
     for args in (["thesis-nominal", "--set", "params.m=-1"],
                  ["thesis-nominal", "--mode", "sideways"],
                  ["thesis-nominal", "--set", "controller.lam.z=0"],
@@ -326,16 +331,16 @@ def test_failed_run_keeps_the_previous_results(tmp_path):
 def test_good_rerun_replaces_the_folder_whole(tmp_path):
     d = tmp_path / "D"
     ok(quadsmc(tmp_path, "run", "thesis-wind", *SHORT, "--out", "D"))
-    assert sorted(x.name for x in d.iterdir()) == sorted(CASES["thesis-wind"])
+    assert listing(d) == sorted(CASES["thesis-wind"])
     # a one-case run over a several-case one: no stale sub-folders stay behind
     ok(quadsmc(tmp_path, "run", "thesis-nominal", "--set", "duration=0.1", "--out", "D"))
-    assert sorted(x.name for x in d.iterdir()) == ["columns.json", "metrics.json",
+    assert listing(d) == ["columns.json", "metrics.json",
                                                    "scenario.toml", "trajectory.csv"]
     df, m = read_run(d)
     assert m["t_end"] == pytest.approx(0.1) and df["t"].iloc[-1] == pytest.approx(0.1)
     # and back: no stale top-level files
     ok(quadsmc(tmp_path, "run", "thesis-mass", *SHORT, "--out", "D"))
-    assert sorted(x.name for x in d.iterdir()) == sorted(CASES["thesis-mass"])
+    assert listing(d) == sorted(CASES["thesis-mass"])
     assert leftovers(tmp_path) == []
 
 
