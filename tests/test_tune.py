@@ -246,7 +246,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path):
     (tmp_path / "junk").mkdir()
     (tmp_path / "junk" / "x.txt").write_text("x")
     one_line_error(quadsmc(tmp_path, *base, "--params", "lam.z", "--bounds", "1:2", "--out",
-                           "junk"), "holds no earlier tune")
+                           "junk"), "not written by quadsmc")
     one_line_error(quadsmc(tmp_path, "run", "physical-nominal", "--gains", "none.toml"),
                    "gains file", "no such file")
     (tmp_path / "a.toml").write_text("[params]\nm = 1\n")
