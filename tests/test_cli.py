@@ -217,7 +217,8 @@ BAD = {
                           ["--set", "params.m", "key=value"]),
     "set-unknown-key": ({}, ["thesis-nominal", "--set", "params.foo=1"],
                         ["params.foo", "unknown key"]),
-    "physical-control-rate": ({}, ["thesis-nominal", "--mode", "physical", "--set", "dt=0.003"],
+    "physical-control-rate": ({}, ["thesis-nominal", "--mode", "physical", "--set", "dt=0.003",
+                                   "--set", "duration=0.3"],   # whole steps of dt
                               ["control_rate", "dt"]),
     # a key that looks like console markup is printed as it is, not rendered
     "markup-in-key": ({"s.toml": '"[/x]" = 1\n'}, ["s.toml"], ["[/x]", "unknown key"]),
