@@ -7,7 +7,8 @@
 * The models: for random admissible airframes and states, hover is an
   equilibrium of both models; in free rotation (no torque, no rotor
   imbalance) the world-frame angular momentum R I omega is conserved, and
-  with no thrust the world acceleration is gravity alone.
+  with no thrust the world acceleration is gravity alone; for random gains
+  the ideal-mode closed loop started at hover stays there exactly.
 """
 
 from __future__ import annotations
@@ -157,3 +158,36 @@ def test_free_rotation_conserves_angular_momentum(ixx, iyy, izz, phi, theta, psi
     v = x[NE_U:NE_W + 1]
     a_world = R @ (f[NE_U:NE_W + 1] + np.cross(omega, v))
     np.testing.assert_allclose(a_world, [0.0, 0.0, -p.g], atol=1e-9)
+
+
+GAIN = st.floats(0.5, 100.0)
+BETA = st.floats(0.01, 10.0)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.tuples(*[GAIN] * 6), st.tuples(*[BETA] * 6), st.floats(0.1, 5.0),
+       st.sampled_from(["proportional", "integral"]))
+def test_any_gains_hold_an_exact_hover(lam, beta, m, law):
+    """Ideal mode, started at hover on a constant reference: whatever the
+    gains and adaptive law, the closed loop stays at the equilibrium (zero
+    error, U1 = m g), i.e. the controller's equivalent control is the model's
+    hover thrust."""
+    from quadsmc.sim.runner import simulate
+    from quadsmc.state import CHANNELS
+
+    def table(v):
+        return "{ " + ", ".join(f"{c} = {x!r}" for c, x in zip(CHANNELS, v)) + " }"
+    sets = [f"reference.{c}={{ offset = {o} }}" for c, o in
+            (("x", 0.0), ("y", 0.0), ("z", 1.0), ("psi", 0.0))]
+    sets += ["initial.z=1.0", "duration=0.1", f"params.m={m!r}", f"controller.model.m={m!r}",
+             f"controller.lam={table(lam)}", f"controller.beta={table(beta)}",
+             f'controller.adaptive_law="{law}"']
+    sc = load("thesis-nominal", sets=sets)
+    r = simulate(sc)[0]
+    d = r.data
+    assert r.status == "finished"
+    assert np.abs(d[["x", "y", "phi", "theta", "psi", "dx", "dy", "dz"]].to_numpy()).max() \
+        < 1e-12
+    assert np.abs(d["z"].to_numpy() - 1.0).max() < 1e-12
+    af = sc.airframe()
+    np.testing.assert_allclose(d["U1"].to_numpy(), af.m * af.g, rtol=1e-12)
