@@ -1,11 +1,10 @@
-"""Writing results: whole folders appear at once or not at all."""
+"""Writing results: files appear whole or not at all (the folders: quadsmc.outputs)."""
 
 from __future__ import annotations
 
 import json
 import math
 import os
-import shutil
 import uuid
 from contextlib import contextmanager
 from pathlib import Path
@@ -59,44 +58,6 @@ def write_csv(path: Path, df, float_format: str = "%.9g") -> None:
                 # pandas writes NaN as an empty field; no number's text holds "nan"
                 text = text.replace("nan", "")
             fh.write(text)
-
-
-def refuse_cwd(out: Path) -> None:
-    """Replacing the current folder (or one above it) would lose it all."""
-    here, target = Path.cwd().resolve(), Path(out).resolve()
-    if target == here or target in here.parents:
-        raise QuadsmcError(f"output folder '{out}': is the current folder or above it; "
-                           f"name a sub-folder")
-
-
-@contextmanager
-def atomic_dir(out: Path):
-    """Yield a temporary sibling folder; on success it replaces ``out``
-    whole; on failure it is removed and ``out`` is left as it was.  Only for
-    folders that are all quadsmc's: the commands use
-    :meth:`quadsmc.outputs.Output.replace`, which never touches a user's files."""
-    refuse_cwd(out)
-    out = Path(os.path.abspath(out))  # 'a/b/..' gets a real name
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-    tmp.mkdir()
-    old = None
-    try:
-        yield tmp
-        if out.exists() or out.is_symlink():
-            old = out.parent / f".{out.name}.old-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-            os.replace(out, old)
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if old is not None and not out.exists():
-            os.replace(old, out)  # put the previous results back
-        raise
-    if old is not None:
-        if old.is_dir() and not old.is_symlink():
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            old.unlink(missing_ok=True)
 
 
 @contextmanager
