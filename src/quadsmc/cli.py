@@ -73,6 +73,23 @@ def _show_table(title: str, columns: list[str], rows: list[list[str]],
     out_console.print(table)
 
 
+def _plain(cell) -> str:
+    if isinstance(cell, Text):
+        return cell.plain
+    try:
+        return Text.from_markup(str(cell), emoji=False).plain
+    except Exception:  # noqa: BLE001 - not markup: as it is
+        return str(cell)
+
+
+def _show_rich_table(table: Table) -> None:
+    """A Rich table built elsewhere (the benchmark's) through :func:`_show_table`."""
+    cols = table.columns
+    n = max((len(c._cells) for c in cols), default=0)
+    rows = [[_plain(c._cells[i]) if i < len(c._cells) else "" for c in cols] for i in range(n)]
+    _show_table(_plain(table.title or ""), [_plain(c.header) for c in cols], rows)
+
+
 def _fmt(v) -> str:
     if v is None:
         return "-"
@@ -250,7 +267,10 @@ def bench(
     except MemoryError:
         _fail(_OOM)
     for item in shown:
-        out_console.print(item, soft_wrap=isinstance(item, str))
+        if isinstance(item, Table) and not out_console.is_terminal:
+            _show_rich_table(item)          # off a terminal: whole, as Markdown
+        else:
+            out_console.print(item, soft_wrap=isinstance(item, str))
     out_console.print(f"bench.json written to {out}", markup=False, highlight=False,
                       soft_wrap=True)
 
