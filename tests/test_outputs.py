@@ -322,3 +322,36 @@ def test_unwritable_out_is_refused_before_any_simulation(tmp_path, monkeypatch):
         assert len(lines) == 1 and "Read-only file system" in lines[0], r.output
     assert ran == []
     assert list(ro.iterdir()) == []
+
+
+def test_an_interrupted_merge_is_finished_by_the_next_write(tmp_path, monkeypatch):
+    """A crash while files are moved in: the manifest lists old and new files
+    (complete: false), so the next write removes what it does not write again;
+    the user's file is never touched."""
+    d = tmp_path / "D"
+    with outputs.open_output(d, "run") as o:
+        with o.replace() as tmp:
+            (tmp / "a.txt").write_text("1")
+    (d / "notes.txt").write_text("mine\n")
+    real = os.replace
+
+    def dying(src, dst, *a, **k):
+        if Path(dst).name == "y.txt":
+            raise KeyboardInterrupt           # killed half-way through the move
+        return real(src, dst, *a, **k)
+    monkeypatch.setattr(os, "replace", dying)
+    with pytest.raises(KeyboardInterrupt):
+        with outputs.open_output(d, "run") as o:
+            with o.replace() as tmp:
+                (tmp / "x.txt").write_text("2")
+                (tmp / "y.txt").write_text("2")
+    monkeypatch.setattr(os, "replace", real)
+    m = outputs.read_manifest(d)
+    assert m["complete"] is False and {"a.txt", "x.txt", "y.txt"} <= set(m["files"])
+    with outputs.open_output(d, "run") as o:
+        with o.replace() as tmp:
+            (tmp / "z.txt").write_text("3")
+    names = sorted(p.name for p in d.iterdir())
+    assert names == [outputs.MANIFEST, "notes.txt", "z.txt"]
+    assert outputs.read_manifest(d)["files"] == ["z.txt"]
+    assert [p.name for p in tmp_path.iterdir() if ".tmp-" in p.name] == []
