@@ -180,8 +180,8 @@ def test_columns_json_documents_every_column_and_key(mass_run):
     for ch in m["channels"].values():
         assert set(ch) <= set(doc["metrics.json channels"])
     text = (Path(__file__).parent.parent / "docs" / "outputs.md").read_text()
-    for c in COLUMNS:
-        assert f"`{c}`" in text, c
+    for c, v in doc["trajectory.csv"].items():          # the same units and meanings
+        assert f"| `{c}` | {v['unit']} | {v['meaning']} |" in text, c
     for k in m:
         assert f"`{k}`" in text, k
 

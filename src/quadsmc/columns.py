@@ -28,8 +28,8 @@ def trajectory_columns() -> dict[str, dict[str, str]]:
     for k, name in ((2, "roll"), (3, "pitch"), (4, "yaw")):
         out[f"U{k}"] = {"unit": "N m", "meaning": f"{name} torque the controller commands (3.32)"}
     for k in range(1, 5):
-        out[f"w{k}"] = {"unit": "rad/s", "meaning": f"rotor {k} speed (plus configuration; "
-                                                   f"0 in ideal mode without rotors)"}
+        out[f"w{k}"] = {"unit": "rad/s", "meaning": f"rotor {k} speed, the plant's rotor state "
+                                                   f"(plus configuration, 3.32)"}
     for c in ("x", "y", "z"):
         out[f"{c}_ref"] = {"unit": "m", "meaning": f"reference position {c}"}
     for c, name in _ANGLE.items():
