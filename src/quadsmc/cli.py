@@ -185,7 +185,8 @@ def reproduce(
         from .report.readme import update_readme as upd
         upd(update_readme, out)
     out_console.print(f"{res['figures']} figures, claims.json, claims.md, metrics.csv in "
-                      f"{res['out']} ({res['total_s']:.1f} s, simulation {res['sim_s']:.1f} s)")
+                      f"{res['out']} ({res['total_s']:.1f} s, simulation {res['sim_s']:.1f} s)",
+                      markup=False, highlight=False, soft_wrap=True)
 
 
 @app.command()
