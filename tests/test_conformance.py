@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from quadsmc.columns import trajectory_columns
 from quadsmc.control import CONTROLLERS, Controller
 from quadsmc.control.base import N_OUT
 from quadsmc.params import airframe
@@ -88,6 +89,9 @@ def test_two_half_flights_equal_one_flight(spec, mode):
 def test_info_columns_match_the_declared_names(spec):
     b = build_batch(scenario(spec))
     assert b.columns == COMMON_COLUMNS + spec.info.columns()
+    # every column has a unit and a meaning (columns.json, docs/outputs.md)
+    doc = trajectory_columns(b.columns)
+    assert list(doc) == list(b.columns) and all(v["unit"] and v["meaning"] for v in doc.values())
     assert len(set(b.columns)) == len(b.columns)
     run = run_batch_full(b)
     assert run.log.shape[2] == len(b.columns)

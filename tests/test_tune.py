@@ -182,7 +182,7 @@ def test_killed_tune_resumes_to_the_uninterrupted_result(tmp_path):
                 env=_env(**{KILL_AFTER_ENV: "1"}))
     assert p.returncode == -9, (p.returncode, p.stderr)         # SIGKILLed after gen 1
     k = tmp_path / "K"
-    assert (k / "checkpoint.pkl").is_file() and not (k / "best-gains.toml").exists()
+    assert (k / "checkpoint.npz").is_file() and not (k / "best-gains.toml").exists()
     assert len(pd.read_csv(k / "history.csv")) == 1
     assert not [f for f in k.iterdir() if f.name.startswith(".tmp-")]
     p = ok(quadsmc(tmp_path, "tune", *TINY, "--seed", "5", "--out", "K"))
@@ -234,7 +234,8 @@ def test_run_takes_the_gains_file_and_reproduces_the_cost(tmp_path):
 
 
 def test_bad_input_is_one_line_and_exit_2(tmp_path):
-    base = ["tune", "physical-nominal", "--pop", "4", "--gens", "1", "--set", "duration=0.1"]
+    base = ["tune", "physical-nominal", "--pop", "4", "--gens", "1", "--set", "duration=0.1",
+            "--set", "metrics.t_from=0.05"]     # a cost window inside the 0.1 s flight
     for args, words in (
             (["--params", "lam.q", "--bounds", "1:2"], ("--params lam.q", "unknown channel")),
             (["--params", "nope", "--bounds", "1:2"], ("unknown gain",)),
@@ -253,7 +254,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path):
     (tmp_path / "junk").mkdir()
     (tmp_path / "junk" / "x.txt").write_text("x")
     one_line_error(quadsmc(tmp_path, *base, "--params", "lam.z", "--bounds", "1:2", "--out",
-                           "junk"), "holds no earlier tune")
+                           "junk"), "not written by quadsmc")
     one_line_error(quadsmc(tmp_path, "run", "physical-nominal", "--gains", "none.toml"),
                    "gains file", "no such file")
     (tmp_path / "a.toml").write_text("[params]\nm = 1\n")

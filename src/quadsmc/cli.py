@@ -11,14 +11,17 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
+from rich.text import Text
 
 from .errors import QuadsmcError
 
+# help text is plain (no Rich markup: "[controller]" and "[s]" stay as written)
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="quadsmc: robust control of quadrotor UAVs (thesis ASMC and beyond).",
-                  pretty_exceptions_enable=False)
-out_console = Console()
-err_console = Console(stderr=True)
+                  pretty_exceptions_enable=False, rich_markup_mode=None)
+# no emoji codes (":b:" stays ":b:"); user text is printed with markup=False or escaped
+out_console = Console(emoji=False)
+err_console = Console(stderr=True, emoji=False)
 
 
 def _fail(msg: str) -> None:
@@ -35,8 +38,56 @@ def _user_errors(scenario: str):
         _fail(str(err))
     except UnicodeDecodeError:
         _fail(f"scenario file {scenario!r}: not a text (UTF-8) file")
+    except MemoryError:
+        _fail(_OOM)
     except OSError as err:
         _fail(f"scenario {scenario!r}: {err.strerror or err}")
+
+
+_OOM = ("out of memory (the estimate before the run was too low): lower --max-memory, or "
+        "shorten duration, raise log_dt, run fewer cases or candidates")
+
+
+def _md_cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _show_table(title: str, columns: list[str], rows: list[list[str]],
+                styles: list[list[str | None]] | None = None) -> None:
+    """A table of plain text (never markup): on a terminal a Rich table that
+    folds cells to fit its width; off a terminal (a pipe, a file) a Markdown
+    table, every cell whole."""
+    if not out_console.is_terminal:
+        lines = [f"**{_md_cell(title)}**", "",
+                 "| " + " | ".join(_md_cell(c) for c in columns) + " |",
+                 "|" + "|".join("---" for _ in columns) + "|"]
+        lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in rows]
+        out_console.print("\n".join(lines), markup=False, highlight=False, soft_wrap=True)
+        return
+    table = Table(title=Text(title))
+    for col in columns:
+        table.add_column(Text(col), overflow="fold")
+    for k, row in enumerate(rows):
+        st = styles[k] if styles else [None] * len(row)
+        table.add_row(*(Text(str(c), style=s or "") for c, s in zip(row, st)))
+    out_console.print(table)
+
+
+def _plain(cell) -> str:
+    if isinstance(cell, Text):
+        return cell.plain
+    try:
+        return Text.from_markup(str(cell), emoji=False).plain
+    except Exception:  # noqa: BLE001 - not markup: as it is
+        return str(cell)
+
+
+def _show_rich_table(table: Table) -> None:
+    """A Rich table built elsewhere (the benchmark's) through :func:`_show_table`."""
+    cols = table.columns
+    n = max((len(c._cells) for c in cols), default=0)
+    rows = [[_plain(c._cells[i]) if i < len(c._cells) else "" for c in cols] for i in range(n)]
+    _show_table(_plain(table.title or ""), [_plain(c.header) for c in cols], rows)
 
 
 def _fmt(v) -> str:
@@ -51,6 +102,17 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _max_memory(text: Optional[str]) -> Optional[int]:
+    """--max-memory as bytes (None: the default limit); a bad size is one line."""
+    if text is None:
+        return None
+    from .memory import parse_size
+    try:
+        return parse_size(text)
+    except QuadsmcError as err:
+        _fail(str(err))
+
+
 @app.command()
 def run(
     scenario: Annotated[str, typer.Argument(help="packaged scenario name or a TOML file")],
@@ -61,24 +123,27 @@ def run(
         "--gains", help="TOML file whose [controller] table (gains and options, e.g. "
                         "quadsmc tune's best-gains.toml) overrides the scenario's; --set "
                         "still wins")] = None,
+    max_memory: Annotated[Optional[str], typer.Option(
+        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
+                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
+                          ] = None,
 ) -> None:
     """Run a scenario: writes trajectory.csv and metrics.json (one folder per case)."""
     from .studies.run import run_scenario
     with _user_errors(scenario):
-        summary = run_scenario(scenario, sets=set_ or [], mode=mode, out=out, gains=gains)
-    table = Table(title=escape(f"{summary['scenario']} ({summary['mode']} mode)"))
-    for col in ("case", "status", "t_end", "z_ts[s]", "z_os[%]", "ex[m]", "ey[m]",
-                "epsi[rad]", "U1max[N]"):
-        table.add_column(col, overflow="fold")  # 'left-en…' would hide the status
+        summary = run_scenario(scenario, sets=set_ or [], mode=mode, out=out, gains=gains,
+                               max_memory=_max_memory(max_memory))
+    rows = []
     for c in summary["cases"]:
         ch = c["channels"]
         g = lambda k, m: ch.get(k, {}).get(m)  # noqa: E731
-        table.add_row(escape(c["case"]), c["status"], _fmt(c["t_end"]),
-                      _fmt(g("z", "settling_time")), _fmt(g("z", "overshoot")),
-                      _fmt(g("x", "max_abs_error")), _fmt(g("y", "max_abs_error")),
-                      _fmt(g("psi", "max_abs_error")),
-                      _fmt(c["peaks"]["U1_max"]))
-    out_console.print(table)
+        rows.append([c["case"], c["status"], _fmt(c["t_end"]),
+                     _fmt(g("z", "settling_time")), _fmt(g("z", "overshoot")),
+                     _fmt(g("x", "max_abs_error")), _fmt(g("y", "max_abs_error")),
+                     _fmt(g("psi", "max_abs_error")), _fmt(c["peaks"]["U1_max"])])
+    _show_table(f"{summary['scenario']} ({summary['mode']} mode)",
+                ["case", "status", "t_end", "z_ts[s]", "z_os[%]", "ex[m]", "ey[m]",
+                 "epsi[rad]", "U1max[N]"], rows)
     out_console.print(f"z_ts: 2 % settling time, z_os: overshoot, e*: max |error| after "
                       f"t = {summary['t_from']} s; written to {summary['out']}",
                       markup=False, highlight=False, soft_wrap=True)
@@ -90,45 +155,46 @@ def reproduce(
     quick: Annotated[bool, typer.Option(help="short horizons (for tests)")] = False,
     update_readme: Annotated[Optional[Path], typer.Option(
         help="rewrite the claims table of this README from claims.json")] = None,
+    max_memory: Annotated[Optional[str], typer.Option(
+        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
+                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
+                          ] = None,
 ) -> None:
     """Run every thesis scenario in ideal and physical mode; write the figures,
     claims.json / claims.md (C1-C12 measured and judged) and metrics.csv."""
     from .studies.reproduce import CLAIM_MODES as MODES, reproduce as run_reproduce
     try:
-        res = run_reproduce(out, quick=quick)
+        res = run_reproduce(out, quick=quick, max_memory=_max_memory(max_memory))
     except QuadsmcError as err:
         _fail(str(err))
-    table = Table(title="the thesis's claims, measured")
-    table.add_column("id")
-    table.add_column("claim")
-    for m in MODES:
-        table.add_column(f"{m}: measured")
-        table.add_column(m)
+    except MemoryError:
+        _fail(_OOM)
+    columns = ["id", "claim"] + [x for m in MODES for x in (f"{m}: measured", m)]
     colour = {"holds": "green", "does not hold": "red"}
+    rows, styles = [], []
     for c in res["claims"]:
-        cells = []
+        cells, st = [c["id"], c["claim"]], [None, None]
         for m in MODES:
             e = c["modes"][m]
-            cells += [e["value"], f"[{colour.get(e['verdict'], 'yellow')}]{e['verdict']}[/]"]
-        table.add_row(c["id"], c["claim"], *cells)
-    out_console.print(table)
+            cells += [e["value"], e["verdict"]]
+            st += [None, colour.get(e["verdict"], "yellow")]
+        rows.append(cells)
+        styles.append(st)
+    _show_table("the thesis's claims, measured", columns, rows, styles)
     if update_readme is not None:
         from .report.readme import update_readme as upd
         upd(update_readme, out)
     out_console.print(f"{res['figures']} figures, claims.json, claims.md, metrics.csv in "
-                      f"{res['out']} ({res['total_s']:.1f} s, simulation {res['sim_s']:.1f} s)")
+                      f"{res['out']} ({res['total_s']:.1f} s, simulation {res['sim_s']:.1f} s)",
+                      markup=False, highlight=False, soft_wrap=True)
 
 
 @app.command()
 def scenarios() -> None:
     """List the packaged scenarios."""
     from .scenarios import list_packaged
-    table = Table(title="packaged scenarios")
-    table.add_column("name")
-    table.add_column("description")
-    for name, desc in list_packaged().items():
-        table.add_row(name, desc)
-    out_console.print(table)
+    _show_table("packaged scenarios", ["name", "description"],
+                [[name, desc] for name, desc in list_packaged().items()])
 
 
 def _parameter_rows(model, value, prefix: str = ""):
@@ -198,6 +264,10 @@ def sweep(
     mode: Annotated[Optional[str], typer.Option(help="ideal | physical")] = None,
     set_: Annotated[Optional[list[str]], typer.Option("--set", help="override, e.g. params.m=0.6")] = None,
     out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
+    max_memory: Annotated[Optional[str], typer.Option(
+        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
+                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
+                          ] = None,
 ) -> None:
     """Sweep a scenario over a grid (and Monte Carlo draws): writes results.parquet
     (one row per case: parameters, status, metrics from a 100 Hz log) and
@@ -206,7 +276,8 @@ def sweep(
     try:
         with _user_errors(scenario):
             plan = plan_sweep(scenario, sets=set_ or [], mode=mode, grid=grid or [],
-                              monte_carlo=monte_carlo, seed=seed)
+                              monte_carlo=monte_carlo, seed=seed,
+                              max_memory=_max_memory(max_memory))
             if plan.dropped_cases:
                 err_console.print(f"note: the scenario's {plan.dropped_cases} [[cases]] are not "
                                   f"swept; the grid defines the cases", markup=False,
@@ -220,7 +291,9 @@ def sweep(
     st = res["status"]
     out_console.print(f"{res['cases']} cases ({res['ran']} run now, {res['reused']} from earlier "
                       f"parts): {st['finished']} finished, {st['diverged']} diverged, "
-                      f"{st['left-envelope']} left the envelope; results.parquet and "
+                      f"{st['left-envelope']} left the envelope, {st.get('grounded', 0)} "
+                      f"grounded, {st.get('saturated', 0)} saturated, "
+                      f"{st.get('off-track', 0)} off-track; results.parquet and "
                       f"robustness-map.png ({res['metric']}) in {res['out']} "
                       f"({res['total_s']:.1f} s, simulation {res['sim_s']:.1f} s)",
                       markup=False, highlight=False, soft_wrap=True)
@@ -242,8 +315,13 @@ def bench(
             m, markup=False, highlight=False, soft_wrap=True))
     except QuadsmcError as err:
         _fail(str(err))
+    except MemoryError:
+        _fail(_OOM)
     for item in shown:
-        out_console.print(item, soft_wrap=isinstance(item, str))
+        if isinstance(item, Table) and not out_console.is_terminal:
+            _show_rich_table(item)          # off a terminal: whole, as Markdown
+        else:
+            out_console.print(item, soft_wrap=isinstance(item, str))
     out_console.print(f"bench.json written to {out}", markup=False, highlight=False,
                       soft_wrap=True)
 
@@ -285,6 +363,10 @@ def tune(
     set_: Annotated[Optional[list[str]], typer.Option(
         "--set", help="override for every scenario, e.g. duration=10")] = None,
     out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
+    max_memory: Annotated[Optional[str], typer.Option(
+        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
+                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
+                          ] = None,
 ) -> None:
     """Tune controller gains with a genetic algorithm (pymoo), every candidate flown on
     every scenario case by the batched kernel: writes best-gains.toml (for quadsmc run
@@ -317,7 +399,8 @@ def tune(
                         task = bar.add_task("tune", total=total, completed=gen, best=b)
                     else:
                         bar.update(task, completed=gen, best=b)
-                res = run_tune(plan, out=out, progress=progress)
+                res = run_tune(plan, out=out, progress=progress,
+                               max_memory=_max_memory(max_memory))
     except KeyboardInterrupt:
         err_console.print("interrupted: the last generation's checkpoint is kept; run the same "
                           "command again to resume", markup=False, highlight=False,
@@ -325,17 +408,15 @@ def tune(
         raise typer.Exit(130)
     if res["note"]:
         err_console.print(f"note: {res['note']}", markup=False, highlight=False, soft_wrap=True)
-    table = Table(title=escape(f"tuned {plan.algorithm}: {', '.join(plan.specs)}"))
-    for col in ("param", "start", "low", "high", "best"):
-        table.add_column(col)
-    for p in res["params"]:
-        table.add_row(escape(p["name"]), *(_fmt(float(p[k])) for k in ("start", "low", "high",
-                                                                          "best")))
-    out_console.print(table)
+    _show_table(f"tuned {plan.algorithm}: {', '.join(plan.specs)}",
+                ["param", "start", "low", "high", "best"],
+                [[p["name"], *(_fmt(float(p[k])) for k in ("start", "low", "high", "best"))]
+                 for p in res["params"]])
     red = res["reduction"]
     files = "best-gains.toml, history.csv, convergence.png" + (
         ", pareto.png" if plan.algorithm == "nsga2" else "")
-    less = f" ({100 * red:.1f} % less)" if red is not None else ""
+    less = (" (no improvement: the start gains are written)" if not res.get("improved", True)
+            else f" ({100 * red:.1f} % less)" if red is not None else "")
     resumed = ("" if not res["resumed_at_gen"] else
                " (all from the checkpoint)" if res["resumed_at_gen"] == plan.gens else
                f" (resumed after generation {res['resumed_at_gen']})")
@@ -350,7 +431,7 @@ def main() -> None:
     try:
         app()
     except QuadsmcError as err:  # pragma: no cover - commands catch their own
-        err_console.print(f"error: {err}")
+        err_console.print(f"error: {err}", markup=False, highlight=False, soft_wrap=True)
         sys.exit(2)
 
 

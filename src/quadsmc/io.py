@@ -1,11 +1,10 @@
-"""Writing results: whole folders appear at once or not at all."""
+"""Writing results: files appear whole or not at all (the folders: quadsmc.outputs)."""
 
 from __future__ import annotations
 
 import json
 import math
 import os
-import shutil
 import uuid
 from contextlib import contextmanager
 from pathlib import Path
@@ -61,48 +60,13 @@ def write_csv(path: Path, df, float_format: str = "%.9g") -> None:
             fh.write(text)
 
 
-def refuse_cwd(out: Path) -> None:
-    """Replacing the current folder (or one above it) would lose it all."""
-    here, target = Path.cwd().resolve(), Path(out).resolve()
-    if target == here or target in here.parents:
-        raise QuadsmcError(f"output folder '{out}': is the current folder or above it; "
-                           f"name a sub-folder")
-
-
-@contextmanager
-def atomic_dir(out: Path):
-    """Yield a temporary sibling folder; on success it replaces ``out``
-    whole; on failure it is removed and ``out`` is left as it was."""
-    refuse_cwd(out)
-    out = Path(os.path.abspath(out))  # 'a/b/..' gets a real name
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.tmp-{uuid.uuid4().hex[:8]}"
-    tmp.mkdir()
-    old = None
-    try:
-        yield tmp
-        if out.exists() or out.is_symlink():
-            old = out.parent / f".{out.name}.old-{uuid.uuid4().hex[:8]}"
-            os.replace(out, old)
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if old is not None and not out.exists():
-            os.replace(old, out)  # put the previous results back
-        raise
-    if old is not None:
-        if old.is_dir() and not old.is_symlink():
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            old.unlink(missing_ok=True)
-
-
 @contextmanager
 def atomic_file(path: Path):
     """Yield a temporary sibling of ``path`` to write; on success it is synced
     to disk and renamed to ``path``, on failure removed (``path`` untouched)."""
     path = Path(path)
-    tmp = path.parent / f".tmp-{uuid.uuid4().hex[:8]}-{path.name}"
+    # the pid in the name: the next writer removes the temporaries of dead processes
+    tmp = path.parent / f".tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}-{path.name}"
     try:
         yield tmp
         with open(tmp, "rb") as f:

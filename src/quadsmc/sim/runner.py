@@ -146,7 +146,15 @@ def run_batch_full(b: Batch, reference: bool = False, log: bool = True) -> Batch
 
     log[i, :n_valid[i]] are vehicle i's valid rows (``log=False``: no rows
     are kept, n_valid counts them)."""
-    rows = np.full(log_shape(b, log), np.nan)
+    shape = log_shape(b, log)
+    try:
+        rows = np.full(shape, np.nan)
+    except (MemoryError, ValueError):
+        # the callers estimate this first (quadsmc.memory); a one-line error, not a traceback
+        n, n_log, n_col = shape
+        raise QuadsmcError(f"kernel log of {n} vehicle(s) x {n_log} rows x {n_col} columns "
+                           f"({n * n_log * n_col * 8 / 2 ** 30:.3g} GB): not enough memory; "
+                           f"shorten duration, raise log_dt or run fewer cases") from None
     n = len(b)
     status = np.zeros(n, dtype=np.int64)
     n_valid = np.zeros(n, dtype=np.int64)

@@ -37,6 +37,11 @@ is computed from that log (``band`` and ``t_from`` from the scenario's
 a flight that diverged or left the envelope the metrics cover its valid part;
 ``t_end`` is the time of its last logged sample.
 
+Status: :func:`quadsmc.status.flight_status` of each case (the kernel's
+``finished``/``diverged``/``left-envelope``, and ``grounded``, ``saturated``,
+``off-track`` judged on the trajectory); the map marks every case whose status
+is not ``finished`` as failed.
+
 Resuming: every finished chunk of cases is written atomically (a temporary
 name, then ``os.replace``) as ``DIR/.parts/<key>/part-<first case>.parquet``,
 where ``key`` is a hash of the sweep's definition (the resolved scenario, the
@@ -63,7 +68,9 @@ import pandas as pd
 
 from ..errors import QuadsmcError
 from ..io import atomic_file, on_out, save_png
+from .. import memory, outputs
 from .common import LOG_BUDGET, SWEEP_LOG_DT, source_hash, timing, toml_value
+from ..status import STATUSES
 
 DEFAULT_CHUNK = 256          # vehicles per batch
 MC_MASS = 0.2                # mass factor uniform in [1 - MC_MASS, 1 + MC_MASS]
@@ -74,6 +81,8 @@ MAP_NAME = "robustness-map.png"
 RESULTS_NAME = "results.parquet"
 SPEC_NAME = "sweep.json"
 FORMAT = 1                   # bump when the meaning of a part changes
+MAX_CASES = 1_000_000        # cases per sweep at most
+SWEEP_FILES = (".parts/", RESULTS_NAME, SPEC_NAME, MAP_NAME)   # what the manifest lists
 
 KNOWN_AXES = {
     "mass": "plant mass [kg]",
@@ -164,6 +173,9 @@ def parse_axis(spec: str) -> Axis:
                                f"number") from None
         if n < 1:
             raise QuadsmcError(f"--grid {spec!r}: n = {n}: needs at least 1 point")
+        if n > MAX_CASES:
+            raise QuadsmcError(f"--grid {spec!r}: n = {n}: too many points (a sweep has at "
+                               f"most {MAX_CASES:,} cases)")
         if n > 1 and lo == hi:
             raise QuadsmcError(f"--grid {spec!r}: lo = hi gives {n} equal points")
         values = tuple(float(v) for v in np.linspace(lo, hi, n))
@@ -232,8 +244,11 @@ def result_columns(metrics: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = None,
-               grid: list[str] | None = None, monte_carlo: int = 0, seed: int = 0) -> Plan:
-    """Parse and check everything, and resolve every case's kernel inputs."""
+               grid: list[str] | None = None, monte_carlo: int = 0, seed: int = 0,
+               max_memory=None) -> Plan:
+    """Parse and check everything, and resolve every case's kernel inputs.
+    The case count and the memory are checked from the axis sizes, before any
+    value is built."""
     from ..disturbance import StepDisturbance
     from ..scenarios.schema import apply_overrides, load, validate
     from ..scenarios.build import build_batch
@@ -247,7 +262,12 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
     if not axes and monte_carlo == 0:
         raise QuadsmcError("nothing to sweep: give --grid name=lo:hi:n (e.g. mass=0.1:7:20) "
                            "and/or --monte-carlo N")
-    raw = load(scenario, sets=sets, mode=mode)
+    n_cases = math.prod(len(a.values) for a in axes) * max(monte_carlo, 1)
+    if n_cases > MAX_CASES:
+        raise QuadsmcError(f"{n_cases} cases: too many (at most {MAX_CASES:,} per sweep)")
+    memory.check(sweep_bytes(n_cases), max_memory, f"sweep of {n_cases} cases",
+                 "fewer grid points or Monte Carlo draws")
+    raw = load(scenario, sets=sets, mode=mode, shadow_check=False)   # its cases are not swept
     sc = validate({**raw.model_dump(), "cases": [],
                    "log_dt": SWEEP_LOG_DT if raw.dt < SWEEP_LOG_DT else None}, scenario)
     base = build_batch(sc)
@@ -291,8 +311,8 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
     shape = [len(a.values) for a in axes]
     n_draws = max(monte_carlo, 1)
     n = int(np.prod(shape, dtype=np.int64)) * n_draws
-    if n > 1_000_000:
-        raise QuadsmcError(f"{n} cases: too many (at most 1,000,000 per sweep)")
+    if n > MAX_CASES:       # checked above from the axis sizes; kept as a guard
+        raise QuadsmcError(f"{n} cases: too many (at most {MAX_CASES:,} per sweep)")
     idx = np.indices(shape + [n_draws]).reshape(len(shape) + 1, -1) if shape else \
         np.arange(n_draws)[None, :]
     cases = {"case": np.arange(n, dtype=np.int64)}
@@ -388,8 +408,10 @@ def chunk_batch(plan: Plan, idx: np.ndarray):
 def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
     """Run the cases ``idx``; their parameter rows with status and metrics."""
     from ..metrics import flight_metrics
+    from ..params import AIRFRAME_FIELDS, Airframe
     from ..sim.layout import STATUS_NAMES
     from ..sim.runner import run_batch
+    from ..status import flight_status
 
     b = chunk_batch(plan, idx)
     rows, status, n_valid = run_batch(b, log=True)
@@ -400,10 +422,12 @@ def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
     for j, i in enumerate(idx):
         sc_c = plan.combos[plan.combo_of_case[i]]
         nv = int(n_valid[j])
-        st.append(STATUS_NAMES[int(status[j])])
         if nv:
             out["t_end"][j] = rows[j, nv - 1, 0]
         df = pd.DataFrame(rows[j, :nv], columns=cols)
+        # the kernel's status judged on the trajectory (grounded, saturated, off-track)
+        af = Airframe.model_construct(**dict(zip(AIRFRAME_FIELDS, plan.P[i].tolist())))
+        st.append(flight_status(STATUS_NAMES[int(status[j])], df, sc_c, af))
         m = flight_metrics(df, band=sc_c.metrics.band, t_from=sc_c.metrics.t_from)
         for ch, d in m.items():
             for k, v in d.items():
@@ -443,20 +467,24 @@ def _load_parts(folder: Path, n: int) -> list[pd.DataFrame]:
     return parts
 
 
+def sweep_bytes(n_cases: int) -> int:
+    """Peak memory of a sweep of ``n_cases`` (estimate): per case its plant and
+    disturbance rows, its row of parameters and of results (the parts and
+    their join), and one chunk's kernel log (at most LOG_BUDGET, and its copy)."""
+    from ..disturbance import N_DIST
+    from ..params import N_AIRFRAME
+    per_case = 8 * (2 * (N_AIRFRAME + N_DIST) + 3 * (len(metric_columns()) + 16)) + 512
+    return n_cases * per_case + 2 * LOG_BUDGET
+
+
 def check_out(out: Path) -> None:
-    """An output folder: new, or one that holds a sweep (files are added to it)."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise QuadsmcError(f"output folder '{out}': exists and is not a folder")
-    if out.is_dir():
-        names = {e.name for e in out.iterdir()}
-        if names and not names & {".parts", SPEC_NAME, RESULTS_NAME}:
-            raise QuadsmcError(f"output folder '{out}': not empty and holds no earlier sweep; "
-                               f"name another")
+    """An output folder a sweep may write (see :mod:`quadsmc.outputs`)."""
+    with outputs.open_output(out, "sweep"):
+        pass
 
 
 def default_out(plan: Plan) -> Path:
-    return Path("quadsmc-out") / "sweeps" / f"{plan.scenario.name}-{plan.scenario.mode}"
+    return outputs.default_out("sweeps", plan.scenario.name, plan.scenario.mode)
 
 
 def map_metrics(plan: Plan) -> tuple[str, ...]:
@@ -468,15 +496,22 @@ def run_sweep(plan: Plan, out: Path | None = None, chunk: int = DEFAULT_CHUNK,
     """Run the cases no part holds yet, join the parts, draw the map.
 
     ``progress(advance, total)`` is called once with the number of cases
-    found finished in earlier parts, then after every chunk with its size."""
-    t_start = time.perf_counter()
+    found finished in earlier parts, then after every chunk with its size.
+    The output folder is locked for the whole sweep."""
     if metric not in map_metrics(plan):
         raise QuadsmcError(f"--metric {metric!r}: unknown; allowed: "
                            f"{', '.join(map_metrics(plan))}")
     if chunk < 1:
         raise QuadsmcError(f"--chunk {chunk}: must be >= 1")
     out = Path(out) if out is not None else default_out(plan)
-    on_out(out, check_out, out)
+    with outputs.open_output(out, "sweep") as o:
+        o.claim(SWEEP_FILES)
+        return _run_sweep(plan, out, chunk, metric, progress)
+
+
+def _run_sweep(plan: Plan, out: Path, chunk: int, metric: str, progress) -> dict:
+
+    t_start = time.perf_counter()
     parts_dir = out / ".parts" / plan.key[:16]
     on_out(out, lambda: parts_dir.mkdir(parents=True, exist_ok=True))
     n = len(plan)
@@ -518,8 +553,7 @@ def run_sweep(plan: Plan, out: Path | None = None, chunk: int = DEFAULT_CHUNK,
     counts = results["status"].value_counts().to_dict()
     return {"scenario": plan.scenario.name, "mode": plan.scenario.mode, "out": str(out),
             "cases": n, "ran": int(len(todo)), "reused": n_before, "chunks": n_chunks,
-            "status": {s: int(counts.get(s, 0)) for s in ("finished", "diverged",
-                                                            "left-envelope")},
+            "status": {s: int(counts.get(s, 0)) for s in STATUSES},
             "metric": metric, "sim_s": t_sim, "total_s": time.perf_counter() - t_start,
             "results": str(out / RESULTS_NAME), "map": str(out / MAP_NAME)}
 
@@ -654,7 +688,8 @@ def draw_map(results: pd.DataFrame, plan: Plan, metric: str, path: Path) -> None
             axp.scatter(xp[fx], yp[fy], marker="x", c="black", s=36, linewidths=1.2,
                         zorder=3)
             legend.append(Line2D([], [], marker="x", color="black", ls="",
-                                 label="diverged or left the envelope"
+                                 label="failed (diverged, left the envelope, grounded, saturated "
+                                       "or off-track)"
                                  + (" (any case of the cell)" if per_cell > 1 else "")))
         if inf.any():
             legend.append(Patch(color="#e41a1c", label="never settled (inf)"))
@@ -684,7 +719,7 @@ def draw_map(results: pd.DataFrame, plan: Plan, metric: str, path: Path) -> None
             lo = np.nanmin(Y[np.isfinite(Y)]) if np.isfinite(Y).any() else 0.0
             axp.scatter(xp[F], np.full(F.sum(), lo), marker="x", c="#e41a1c", s=50, zorder=3)
             legend.append(Line2D([], [], marker="x", color="#e41a1c", ls="",
-                                 label="diverged or left the envelope"))
+                                 label="failed (see status)"))
         if np.isinf(Y).any():
             for x in xp[np.isinf(Y)]:
                 axp.axvline(x, color="#e41a1c", alpha=0.3)
@@ -701,7 +736,7 @@ def draw_map(results: pd.DataFrame, plan: Plan, metric: str, path: Path) -> None
         axp.hist(fv, bins=min(50, max(5, int(np.sqrt(len(fv)) or 5))), color="#1f77b4")
         axp.set_xlabel(label)
         axp.set_ylabel("cases")
-        title += (f"\n{int((~ok).sum())} of {len(results)} diverged or left the envelope; "
+        title += (f"\n{int((~ok).sum())} of {len(results)} failed (status not finished); "
                   f"{int(len(v) - len(fv))} without a finite value")
     axp.set_title(title)
     if legend:
