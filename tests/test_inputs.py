@@ -104,12 +104,19 @@ def test_duration_must_be_a_whole_number_of_steps():
     assert nominal(["duration=0.05"]).duration == 0.05       # 0.05 / 1e-3 rounds to 50
 
 
-def test_an_empty_scenario_is_refused_with_the_reason(tmp_path):
-    (tmp_path / "empty.toml").write_text("# nothing\n")
-    with pytest.raises(QuadsmcError, match="empty.*integral adaptive law"):
-        load(str(tmp_path / "empty.toml"))
-    error_line(quadsmc(tmp_path, "run", "empty.toml"), "empty", "thesis-nominal")
-    assert not (tmp_path / "quadsmc-out").exists()
+def test_the_defaults_of_an_empty_scenario_fly(tmp_path):
+    """An empty file (or one that only names itself) is the thesis's set-up in
+    ideal mode with asmc's default law (Appendix B's proportional one): it
+    flies and tracks (the text's integral law would tip over in 0.3 s)."""
+    from quadsmc.scenarios import simulate
+    for text in ("# nothing\n", 'name = "mine"\n'):
+        (tmp_path / "s.toml").write_text(text)
+        sc = load(str(tmp_path / "s.toml"), sets=["duration=3.0"])
+        assert sc.controller.name == "asmc" and sc.controller.adaptive_law == "proportional"
+        (r,) = simulate(sc)
+        assert r.status == "finished"
+        d = r.data[r.data.t >= 2.0]
+        assert (d.z - d.z_ref).abs().max() < 0.01 and (d.x - d.x_ref).abs().max() < 0.01
 
 
 # --- [[cases]] never shadow a --set silently ---------------------------------------------

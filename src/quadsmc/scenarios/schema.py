@@ -440,10 +440,6 @@ def load(name_or_path: str, sets: list[str] | None = None, mode: str | None = No
     ``shadow_check``: a ``--set`` that a ``[[cases]]`` table overrides is an
     error (off where the cases are not flown, as in a sweep)."""
     data, label = _read(name_or_path)
-    if not data:
-        raise QuadsmcError(f"scenario {label!r}: empty; its defaults are no flight (the "
-                           f"integral adaptive law tips over within 0.3 s): start from a "
-                           f"packaged scenario (quadsmc scenarios), e.g. thesis-nominal")
     if shadow_check:
         check_shadowed(data, list(sets or []))
     data = apply_overrides(data, list(sets or []))

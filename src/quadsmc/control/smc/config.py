@@ -183,9 +183,17 @@ def pack_sliding_mode(p: SlidingModeParams, model: Airframe) -> np.ndarray:
 # --- the three named controllers of the family ---------------------------------
 
 class ThesisASMC(SlidingModeParams):
-    """The thesis's adaptive sliding mode controller (Table 5.2 gains)."""
+    """The thesis's adaptive sliding mode controller (Table 5.2 gains).
+
+    Its default law is Appendix B's ``proportional`` one, the code the
+    thesis's figures come from: with Table 5.2's betas the text's
+    ``integral`` law (4.13) leaves the flight envelope at 0.28 s
+    (docs/thesis-notes.md), so a scenario that names no law flies."""
 
     name: Literal["asmc"] = "asmc"
+    adaptive_law: Literal["integral", "proportional", "fixed"] = Field(
+        "proportional", description="proportional (Appendix B, default) | integral (4.13) | "
+                                    "fixed")
 
 
 class ClassicalSMC(SlidingModeParams):
