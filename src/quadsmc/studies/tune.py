@@ -675,24 +675,21 @@ def gains_toml(plan: TunePlan, values: np.ndarray | None, cost: float,
                start_cost: float) -> str:
     """The gains file; ``values=None``: no candidate beat the start gains, and
     the file holds the start's controller table (the scenarios' own gains)."""
-    from .common import toml_value
+    import tomli_w
     lines = [f"# quadsmc tune: {plan.algorithm} best gains over {', '.join(plan.specs)}",
              f"# {len(plan.flights)} flights, pop {plan.pop}, {plan.gens} generations, "
              f"seed {plan.seed}; cost {cost:.6g} (start gains {start_cost:.6g})"
              + ("" if values is not None else "; no improvement: the start gains"),
-             "# run: quadsmc run SCENARIO --gains best-gains.toml", "", "[controller]"]
+             "# run: quadsmc run SCENARIO --gains best-gains.toml", ""]
     table = gains_table(plan, values) if values is not None else dict(plan.controller)
-    for k, v in table.items():
-        lines.append(f"{k} = {toml_value(v)}")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n" + tomli_w.dumps({"controller": table})
 
 
 def _history_csv(history: list[dict]) -> str:
-    lines = [",".join(HISTORY_COLUMNS)]
-    for h in history:
-        lines.append(",".join(repr(h[c]) if isinstance(h[c], float) else str(h[c])
-                              for c in HISTORY_COLUMNS))
-    return "\n".join(lines) + "\n"
+    """history.csv: one row per generation (floats round-trip exactly)."""
+    import pandas as pd
+    return pd.DataFrame(history, columns=list(HISTORY_COLUMNS)).to_csv(index=False,
+                                                                      lineterminator="\n")
 
 
 def draw_convergence(plan: TunePlan, history: list[dict], start_cost: float, path: Path) -> None:
@@ -997,10 +994,11 @@ def _run_tune(plan: TunePlan, out: Path, progress) -> dict:
                           best["flights"]["second"].sum()])
         on_out(out, draw_pareto, plan, popF, Ff, bestF, out / PARETO_NAME)
         gv = decode(plan, Xf)
-        lines = [",".join(["tracking", plan.objective2] + [p.name for p in plan.params])]
-        for f, v in sorted(zip(Ff.tolist(), gv.tolist())):
-            lines.append(",".join(repr(float(a)) for a in (*f, *v)))
-        on_out(out, _atomic_write, out / PARETO_CSV, ("\n".join(lines) + "\n").encode())
+        import pandas as pd
+        front_df = pd.DataFrame(sorted([*f, *v] for f, v in zip(Ff.tolist(), gv.tolist())),
+                                columns=["tracking", plan.objective2] + [p.name for p in plan.params])
+        on_out(out, _atomic_write, out / PARETO_CSV,
+               front_df.to_csv(index=False, lineterminator="\n").encode())
         front = len(Ff)
     st_start = flight_statuses(plan, None)
     st_best = flight_statuses(plan, best["gains"]) if improved else st_start
