@@ -13,3 +13,22 @@ def quadsmc_script() -> str:
     found = shutil.which("quadsmc")
     assert found, "the quadsmc console script is not installed"
     return found
+
+
+def ok(p):
+    """A command that succeeded: exit 0, no traceback."""
+    assert p.returncode == 0, f"exit {p.returncode}\nstdout:\n{p.stdout}\nstderr:\n{p.stderr}"
+    assert "Traceback" not in p.stdout + p.stderr
+    return p
+
+
+def one_line_error(p, *words: str) -> str:
+    """A refused command: exit 2, one line on stderr starting 'error:' that
+    holds every one of ``words``, no traceback; the line."""
+    assert p.returncode == 2, f"exit {p.returncode}\nstdout:\n{p.stdout}\nstderr:\n{p.stderr}"
+    assert "Traceback" not in p.stdout + p.stderr
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:"), p.stderr
+    for w in words:
+        assert w in lines[0], (w, lines[0])
+    return lines[0]

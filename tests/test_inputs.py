@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from helpers import ok
 
 from quadsmc.errors import QuadsmcError
 from quadsmc.scenarios.schema import _read, apply_overrides, load, scenario_toml, validate
@@ -26,12 +27,6 @@ def quadsmc(cwd: Path, *args: str, columns: int = 80) -> subprocess.CompletedPro
         env.pop(k, None)
     return subprocess.run([sys.executable, "-m", "quadsmc.cli", *args], cwd=cwd,
                           capture_output=True, text=True, timeout=600, env=env)
-
-
-def ok(p):
-    assert p.returncode == 0, f"exit {p.returncode}\n{p.stdout}\n{p.stderr}"
-    assert "Traceback" not in p.stdout + p.stderr
-    return p
 
 
 def error_line(p, *words) -> str:

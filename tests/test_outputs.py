@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
+from helpers import ok, one_line_error
 from filelock import FileLock
 
 from quadsmc import outputs
@@ -33,22 +34,6 @@ def _env() -> dict:
 def quadsmc(cwd: Path, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "quadsmc.cli", *args], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout, env=_env())
-
-
-def ok(p):
-    assert p.returncode == 0, f"exit {p.returncode}\n{p.stdout}\n{p.stderr}"
-    assert "Traceback" not in p.stdout + p.stderr
-    return p
-
-
-def one_line_error(p, *words) -> str:
-    assert p.returncode == 2, f"exit {p.returncode}\n{p.stdout}\n{p.stderr}"
-    assert "Traceback" not in p.stdout + p.stderr
-    lines = [x for x in p.stderr.splitlines() if x.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: "), p.stderr
-    for w in words:
-        assert w in lines[0], (w, lines[0])
-    return lines[0]
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from helpers import quadsmc_script
+from helpers import ok, one_line_error, quadsmc_script
 from quadsmc.errors import QuadsmcError
 from quadsmc.metrics import flight_metrics
 from quadsmc.control import CONTROLLERS
@@ -45,22 +45,6 @@ def quadsmc(cwd: Path, *args: str, env: dict | None = None,
             timeout: float = 600) -> subprocess.CompletedProcess:
     return subprocess.run([QUADSMC, *args], cwd=cwd, capture_output=True, text=True,
                           timeout=timeout, env=env or _env())
-
-
-def ok(p: subprocess.CompletedProcess) -> subprocess.CompletedProcess:
-    assert p.returncode == 0, f"exit {p.returncode}\nstdout:\n{p.stdout}\nstderr:\n{p.stderr}"
-    assert "Traceback" not in p.stderr + p.stdout
-    return p
-
-
-def one_line_error(p: subprocess.CompletedProcess, *words: str) -> str:
-    assert p.returncode == 2, f"exit {p.returncode}\n{p.stdout}\n{p.stderr}"
-    assert "Traceback" not in p.stderr + p.stdout
-    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error:"), p.stderr
-    for w in words:
-        assert w in lines[0], (w, lines[0])
-    return lines[0]
 
 
 @pytest.fixture(scope="module", autouse=True)
