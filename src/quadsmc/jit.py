@@ -155,28 +155,14 @@ class Layout:
 
 # --- compile only what runs: dispatch on a literal index ---------------------
 
-def literal_dispatch(impls: tuple, doc: str):
-    """``f(kind, *args) = impls[kind](*args)``.
-
-    In Python a table look-up.  In compiled code ``kind`` must be a literal
-    integer (the kernel asks for one with ``numba.literally``); the overload
-    then returns ``impls[kind]`` alone, so a kernel specialisation compiles
-    one implementation, whatever the length of the table, and numba's disk
-    cache keeps each specialisation."""
-
-    def dispatch(kind, *args):
-        return impls[kind](*args)
-
-    dispatch.__doc__ = doc
-
-    @overload(dispatch, jit_options=JIT_OPTIONS)
-    def _dispatch_overload(kind, *args):
-        if not isinstance(kind, types.IntegerLiteral):
-            return None          # numba retries with the literal
-        fn = impls[kind.literal_value]
-
-        def impl(kind, *args):
-            return fn(*args)
-        return impl
-
-    return dispatch
+def literal_pick(impls: tuple, kind):
+    """For an ``@overload`` of a dispatch ``f(kind, ...) = impls[kind](...)``:
+    ``impls[kind]`` when numba types ``kind`` as a literal integer (the
+    kernel asks for one with ``numba.literally``), else None (numba then
+    retries with the literal).  So a kernel specialisation compiles one
+    implementation, whatever the length of the table, and numba's disk
+    cache keeps each specialisation.  The dispatch overloads are inlined at
+    IR level (``inline="always"``): the call costs nothing."""
+    if not isinstance(kind, types.IntegerLiteral):
+        return None
+    return impls[kind.literal_value]

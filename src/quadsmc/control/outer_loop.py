@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import math
 
-from ..jit import jitable
+from ..jit import jitable_inline
 
 
-@jitable
+@jitable_inline
 def thrust_and_attitude(ax, ay, az, phi, theta, psi, m_hat, g, tilt_max, thrust_tilt,
                         b, w_max):
     """Collective thrust and desired roll/pitch for the desired world
@@ -74,13 +74,13 @@ def thrust_and_attitude(ax, ay, az, phi, theta, psi, m_hat, g, tilt_max, thrust_
     return U1, phi_d, theta_d, az, capped, z_floor
 
 
-@jitable
+@jitable_inline
 def filter_accel(wn, zeta, target, x, dx):
     """The command filter's acceleration x'' = wn^2 (target - x) - 2 zeta wn x'."""
     return wn * wn * (target - x) - 2.0 * zeta * wn * dx
 
 
-@jitable
+@jitable_inline
 def filter_advance(x, dx, ddx, dtc):
     """One control period of the command filter with its acceleration held
     over the period (as the plant's is): the new (x, x')."""

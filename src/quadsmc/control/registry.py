@@ -8,7 +8,7 @@ that share a ``step`` share one compiled specialisation of the kernel.
 from __future__ import annotations
 
 from ..errors import UNION_TAGS, QuadsmcError
-from ..jit import literal_dispatch
+from ..jit import JIT_OPTIONS, literal_pick, overload
 from . import openloop, pd, smc
 from .base import ControllerSpec
 
@@ -29,9 +29,23 @@ UNION_TAGS.update(CONTROLLERS)
 _STEPS: tuple = tuple(dict.fromkeys(s.step for s in _SPECS))
 KERNEL_INDEX: dict[str, int] = {s.name: _STEPS.index(s.step) for s in _SPECS}
 
-#: control_step(kind, t, dtc, meas, Om, dhat, sat, R, C, cs, out): the step of
-#: kernel index ``kind`` (a compile-time literal in the kernel)
-control_step = literal_dispatch(_STEPS, "The control step of kernel index ``kind``.")
+
+
+def control_step(kind, t, dtc, meas, Om, dhat, sat, R, C, cs, out):
+    """The control step of kernel index ``kind`` (a compile-time literal in
+    the kernel: only that controller is compiled)."""
+    _STEPS[kind](t, dtc, meas, Om, dhat, sat, R, C, cs, out)
+
+
+@overload(control_step, jit_options=JIT_OPTIONS, inline="always")
+def _control_step_overload(kind, t, dtc, meas, Om, dhat, sat, R, C, cs, out):
+    fn = literal_pick(_STEPS, kind)
+    if fn is None:
+        return None
+
+    def impl(kind, t, dtc, meas, Om, dhat, sat, R, C, cs, out):
+        fn(t, dtc, meas, Om, dhat, sat, R, C, cs, out)
+    return impl
 
 
 def get(name: str) -> ControllerSpec:

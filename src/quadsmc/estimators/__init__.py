@@ -12,10 +12,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from ..jit import Layout, jitable, literal_dispatch
+from ..jit import JIT_OPTIONS, Layout, jitable_inline, literal_pick, overload
 
 
-@jitable
+@jitable_inline
 def estimate_none(t, dtc, meas, out_prev, E, es, dhat):
     """No estimate: dhat = 0."""
     for i in range(4):
@@ -37,6 +37,21 @@ NONE = EstimatorSpec("none", "no estimate (dhat = 0)", Layout(), Layout(), estim
 ESTIMATORS: dict[str, EstimatorSpec] = {s.name: s for s in (NONE,)}
 ESTIMATOR_INDEX = {name: i for i, name in enumerate(ESTIMATORS)}
 
-#: estimate(kind, t, dtc, meas, out_prev, E, es, dhat): the compiled dispatch
-estimate = literal_dispatch(tuple(s.step for s in ESTIMATORS.values()),
-                            "The estimator stage of registry index ``kind``.")
+_STEPS = tuple(s.step for s in ESTIMATORS.values())
+
+
+def estimate(kind, t, dtc, meas, out_prev, E, es, dhat):
+    """The estimator stage of registry index ``kind`` (a compile-time literal
+    in the kernel)."""
+    _STEPS[kind](t, dtc, meas, out_prev, E, es, dhat)
+
+
+@overload(estimate, jit_options=JIT_OPTIONS, inline="always")
+def _estimate_overload(kind, t, dtc, meas, out_prev, E, es, dhat):
+    fn = literal_pick(_STEPS, kind)
+    if fn is None:
+        return None
+
+    def impl(kind, t, dtc, meas, out_prev, E, es, dhat):
+        fn(t, dtc, meas, out_prev, E, es, dhat)
+    return impl

@@ -111,7 +111,7 @@ def hold_initial_error(cs, k, r, dr, ddr, y, dy):
     cs[S_E0 + k], cs[S_DE0 + k], cs[S_DDE0 + k] = r - y, dr - dy, ddr
 
 
-@jitable
+@jitable_inline
 def start(t, obs, C, cs, xr, dxr, ddxr, yr, dyr, ddyr, zr, dzr, ddzr, psr, dpsr, ddpsr):
     """The first update: initial gains, integrals, mass estimate, and the
     initial errors the prefilter decays."""
@@ -129,7 +129,7 @@ def start(t, obs, C, cs, xr, dxr, ddxr, yr, dyr, ddyr, zr, dzr, ddzr, psr, dpsr,
     cs[S_AIR] = 0.0
 
 
-@jitable
+@jitable_inline
 def liftoff_hold(t, dtc, obs, C, cs, xr, dxr, ddxr, yr, dyr, ddyr):
     """Horizontal hold until airborne: on the ground the horizontal loop cannot
     act (ground friction), so its prefilter restarts from the current errors
@@ -156,7 +156,7 @@ def liftoff_hold(t, dtc, obs, C, cs, xr, dxr, ddxr, yr, dyr, ddyr):
         cs[S_GAMMA + CH_X], cs[S_GAMMA + CH_Y] = C[C_GAMMA0 + CH_X], C[C_GAMMA0 + CH_Y]
 
 
-@jitable
+@jitable_inline
 def loop_scale(C, cs, m_hat):
     """Attitude (and x/y) loop scale from the mass identified at lift-off
     (m_hat before): the torque authority near hover is proportional to the
@@ -169,7 +169,7 @@ def loop_scale(C, cs, m_hat):
     return sc, sxy
 
 
-@jitable
+@jitable_inline
 def torque_cap(U1, U2, U3, U4, C):
     """The torques a thrust of U1 leaves room for without the allocation
     raising the collective (a light vehicle, or a descent, would otherwise be
@@ -221,7 +221,7 @@ def allocation_limits(U1, U2, U3, U4, b, d, L, W):
     return rp, yaw, coll
 
 
-@jitable
+@jitable_inline
 def adapt(dtc, sat, C, cs, info, law, U1, U2, U3, U4, e_phi, e_theta, e_psi, e_z, e_x, e_y,
           az, m_hat, capped, z_floor, phi_d, theta_d, t_clip, y_clip):
     """Adaptation and integrals, frozen while the actuators saturate (if
