@@ -161,8 +161,7 @@ def literal_pick(impls: tuple, kind):
     kernel asks for one with ``numba.literally``), else None (numba then
     retries with the literal).  So a kernel specialisation compiles one
     implementation, whatever the length of the table, and numba's disk
-    cache keeps each specialisation.  The dispatch overloads are inlined at
-    IR level (``inline="always"``): the call costs nothing."""
+    cache keeps each specialisation."""
     if not isinstance(kind, types.IntegerLiteral):
         return None
     return impls[kind.literal_value]

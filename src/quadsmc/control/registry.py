@@ -37,7 +37,9 @@ def control_step(kind, t, dtc, meas, Om, dhat, sat, R, C, cs, out):
     _STEPS[kind](t, dtc, meas, Om, dhat, sat, R, C, cs, out)
 
 
-@overload(control_step, jit_options=JIT_OPTIONS, inline="always")
+# not inlined at IR level: that would type (and compile) the controller's step
+# twice, the cost of a whole controller in every cold start
+@overload(control_step, jit_options=JIT_OPTIONS)
 def _control_step_overload(kind, t, dtc, meas, Om, dhat, sat, R, C, cs, out):
     fn = literal_pick(_STEPS, kind)
     if fn is None:

@@ -111,7 +111,7 @@ def hold_initial_error(cs, k, r, dr, ddr, y, dy):
     cs[S_E0 + k], cs[S_DE0 + k], cs[S_DDE0 + k] = r - y, dr - dy, ddr
 
 
-@jitable_inline
+@jitable
 def start(t, obs, C, cs, xr, dxr, ddxr, yr, dyr, ddyr, zr, dzr, ddzr, psr, dpsr, ddpsr):
     """The first update: initial gains, integrals, mass estimate, and the
     initial errors the prefilter decays."""
@@ -129,7 +129,7 @@ def start(t, obs, C, cs, xr, dxr, ddxr, yr, dyr, ddyr, zr, dzr, ddzr, psr, dpsr,
     cs[S_AIR] = 0.0
 
 
-@jitable_inline
+@jitable
 def liftoff_hold(t, dtc, obs, C, cs, xr, dxr, ddxr, yr, dyr, ddyr):
     """Horizontal hold until airborne: on the ground the horizontal loop cannot
     act (ground friction), so its prefilter restarts from the current errors
