@@ -213,16 +213,18 @@ def simulate_batch(kind, est, x, cs, ss, es, hold, P, C, S, E, R, D, cfg, env, s
 def run_kernel(fn, kind: int, est: int, *args) -> None:
     """``fn(kind, est, *args)`` for ``simulate_batch`` or its ``py_func``.
 
-    The compiled kernel specialises on the literal ``kind`` and ``est``; the
-    dispatcher finds such a specialisation only after a failed attempt with
-    plain integers (tens of ms per call), so a compiled specialisation whose
-    signature matches the arguments exactly is called directly."""
+    The compiled kernel specialises on the literal ``kind`` and ``est``.
+    Called with plain integers, the dispatcher finds (or compiles) such a
+    specialisation only after a failed attempt: tens of ms per call, and
+    about 2 s of a cold start.  So the literal signature is asked for
+    directly (compiled, or loaded from the disk cache, once per process) and
+    its entry point called."""
     if fn is not simulate_batch:
         fn(kind, est, *args)
         return
     sig = (types.literal(kind), types.literal(est)) + tuple(numba.typeof(a) for a in args)
     cres = simulate_batch.overloads.get(sig)
     if cres is None:
-        simulate_batch(kind, est, *args)       # compiles it (or loads it from the cache)
-    else:
-        cres.entry_point(kind, est, *args)
+        simulate_batch.compile(sig)            # compiles it (or loads it from the cache)
+        cres = simulate_batch.overloads[sig]
+    cres.entry_point(kind, est, *args)
