@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from quadsmc.errors import QuadsmcError
-from quadsmc.studies.tune import KILL_AFTER_ENV, plan_tune, run_tune
+from quadsmc.studies.tune import KILL_AFTER_ENV, plan_tune
 
 SMALL = ["physical-nominal", "--params", "lam.z,kp.xy", "--bounds", "0.3x:3x", "--pop", "4",
          "--gens", "2", "--set", "duration=0.5", "--set", "metrics.t_from=0.1"]

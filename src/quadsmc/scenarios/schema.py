@@ -10,7 +10,6 @@ as one batch.  Keys follow the TOML tables: ``--set params.m=0.6`` or
 from __future__ import annotations
 
 import copy
-import math
 import tomllib
 import types
 import typing

@@ -1,7 +1,5 @@
 """Kernel configuration, status codes and the common log columns."""
 
-from ..control.base import N_OUT
-
 # integer configuration per vehicle
 CFG_MODEL, CFG_ACTUATOR, CFG_GROUND, CFG_SATURATE, CFG_ALLOC = range(5)
 N_CFG = 5
@@ -24,7 +22,6 @@ COMMON_COLUMNS = (
 N_COMMON = len(COMMON_COLUMNS)
 COMMON = {name: i for i, name in enumerate(COMMON_COLUMNS)}
 L_INFO = N_COMMON               # first info column
-assert N_OUT == 6
 
 
 def columns(spec) -> tuple[str, ...]:
