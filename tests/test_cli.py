@@ -418,3 +418,23 @@ def test_one_case_diverging_leaves_the_others(tmp_path):
     assert m_ok["status"] == "finished" and m_ok["t_end"] == pytest.approx(0.2)
     assert m_bad["status"] == "left-envelope"
     _assert_valid_prefix(df_bad, m_bad, 0.2)
+
+
+def test_controllers_lists_every_registered_controller(tmp_path, monkeypatch):
+    """quadsmc controllers: every registry entry with its parameters, units and
+    presets resolved; off a terminal, whole Markdown tables; an unknown name
+    is one line naming the allowed."""
+    from quadsmc.control import CONTROLLERS
+    p = invoke(tmp_path, monkeypatch, "controllers")
+    assert p.returncode == 0, p.stderr
+    for name, spec in CONTROLLERS.items():
+        assert f"**{name}: {spec.description}**" in p.stdout
+    assert "| parameter | default | meaning [unit] |" in p.stdout
+    # presets resolved: asmc's lam from Table 5.2, asmc-physical's lift-off option on
+    assert "| lam | phi 37, theta 37, psi 10, z 30, x 6, y 6 | sliding-surface slope (4.3) [1/s] |" \
+        in p.stdout
+    assert "| liftoff.height | 0.03 | lift height above the start [m] |" in p.stdout
+    one = invoke(tmp_path, monkeypatch, "controllers", "openloop")
+    assert "rotor_speeds" in one.stdout and "asmc" not in one.stdout
+    assert_one_line_error(invoke(tmp_path, monkeypatch, "controllers", "nope"),
+                          ["controller.name", "nope", "asmc-physical"])

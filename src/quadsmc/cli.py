@@ -230,12 +230,9 @@ def controllers(
     with _user_errors(name or ""):
         specs = [get(name)] if name else list(CONTROLLERS.values())
     for spec in specs:
-        table = Table(title=escape(f"{spec.name}: {spec.description}"), title_justify="left")
-        for col in ("parameter", "default", "meaning [unit]"):
-            table.add_column(escape(col), overflow="fold")
-        for key, default, meaning in _parameter_rows(spec.params_model, spec.params_model()):
-            table.add_row(escape(key), escape(default), escape(meaning))
-        out_console.print(table)
+        rows = [list(r) for r in _parameter_rows(spec.params_model, spec.params_model())]
+        _show_table(f"{spec.name}: {spec.description}", ["parameter", "default",
+                                                          "meaning [unit]"], rows)
         extra = []
         if spec.presets:
             extra.append("presets: " + ", ".join(f"{k} = {v}" for k, v in spec.presets.items()))
@@ -243,7 +240,7 @@ def controllers(
             extra.append("tuned by default (quadsmc tune): " + ", ".join(spec.tunable))
         extra.append(f"info columns: {', '.join(spec.info.columns()) or '(none)'}")
         for line in extra:
-            out_console.print(escape(line), highlight=False, soft_wrap=True)
+            out_console.print(line, markup=False, highlight=False, soft_wrap=True)
         out_console.print()
 
 
