@@ -5,8 +5,10 @@ import argparse
 from pathlib import Path
 
 from rich.console import Console
+from rich.table import Table
+from rich.text import Text
 
-from .run_bench import QUICK, Config, run, tables
+from .run_bench import QUICK, Config, TableData, run, tables
 
 parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
 parser.add_argument("--out", type=Path, default=Path("quadsmc-out/bench"))
@@ -15,5 +17,14 @@ args = parser.parse_args()
 res = run(args.out, QUICK if args.quick else Config())
 console = Console()
 for item in tables(res):
-    console.print(item)
+    if isinstance(item, TableData):
+        t = Table(title=Text(item.title))
+        for c in item.columns:
+            t.add_column(Text(c), overflow="fold")
+        for k, row in enumerate(item.rows):
+            st = item.styles[k] if item.styles else [None] * len(row)
+            t.add_row(*(Text(c, style=s or "") for c, s in zip(row, st)))
+        console.print(t)
+    else:
+        console.print(item, markup=False, highlight=False, soft_wrap=True)
 console.print(f"bench.json in {args.out}", markup=False, highlight=False)

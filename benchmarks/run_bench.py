@@ -484,30 +484,38 @@ def _g(v, fmt="{:.3g}") -> str:
     return "-" if v is None else fmt.format(v)
 
 
+@dataclass(frozen=True)
+class TableData:
+    """A table of plain text (no markup) for the caller to print."""
+
+    title: str
+    columns: list
+    rows: list
+    styles: list | None = None
+
+
 def tables(res: dict) -> list:
-    """Rich renderables: the speeds and ratios, then the targets."""
-    from rich.table import Table
-    from rich.markup import escape
+    """What to print: the speeds and ratios, the targets (:class:`TableData`),
+    then the notes (plain strings)."""
     wl = res.get("workload", {})
-    t = Table(title=escape(f"{wl.get('scenario', SCENARIO)}: ASMC closed loop, RK4, "
-                           f"{wl.get('control_rate_hz', 1000):g} Hz control; wall clock"))
-    t.add_column("entry", no_wrap=True)
-    for col in ("N", "sim \\[s]", "vehicle-steps/s", "/ plain Python", "quadsmc_batch / it"):
-        t.add_column(col, overflow="fold", justify="right")
+    rows = []
     for k in KEYS:
         e, r = res[k], res["ratios"][k]
         if e.get("vehicle_steps_per_s") is None:
-            t.add_row(k, "-", "-", "skipped", "-", "-")
+            rows.append([k, "-", "-", "skipped", "-", "-"])
             continue
-        t.add_row(k, str(e["vehicles"]), _g(e["simulated_s"]),
-                  _g(e["vehicle_steps_per_s"], "{:,.0f}"), _g(r["to_plain_python"]),
-                  _g(r["quadsmc_batch_to_it"]))
-    g = Table(title="targets (this run)")
-    for col in ("target", "measured", "holds"):
-        g.add_column(col)
-    colour = {True: "[green]yes[/]", False: "[red]no[/]", None: "[yellow]not measured[/]"}
-    for row in res["targets"]:
-        g.add_row(escape(row["target"]), _g(row["value"]), colour[row["holds"]])
+        rows.append([k, str(e["vehicles"]), _g(e["simulated_s"]),
+                     _g(e["vehicle_steps_per_s"], "{:,.0f}"), _g(r["to_plain_python"]),
+                     _g(r["quadsmc_batch_to_it"])])
+    t = TableData(f"{wl.get('scenario', SCENARIO)}: ASMC closed loop, RK4, "
+                  f"{wl.get('control_rate_hz', 1000):g} Hz control; wall clock",
+                  ["entry", "N", "sim [s]", "vehicle-steps/s", "/ plain Python",
+                   "quadsmc_batch / it"], rows)
+    verdict = {True: ("yes", "green"), False: ("no", "red"), None: ("not measured", "yellow")}
+    g = TableData("targets (this run)", ["target", "measured", "holds"],
+                  [[row["target"], _g(row["value"]), verdict[row["holds"]][0]]
+                   for row in res["targets"]],
+                  [[None, None, verdict[row["holds"]][1]] for row in res["targets"]])
     notes = ["entries: " + "; ".join(f"{k} = {v}" for k, v in LABELS.items())]
     notes += [f"{k} skipped: {res[k]['skipped']}" for k in KEYS
              if res[k].get("vehicle_steps_per_s") is None]
@@ -532,4 +540,4 @@ def tables(res: dict) -> list:
                  f"{_g(la[0][0] if la[0] else None, '{:.2f}')}/{_g(la[1][0] if la[1] else None, '{:.2f}')}")
     if res.get("note"):
         notes.append(res["note"])
-    return [t, g, *(escape(n) for n in notes)]
+    return [t, g, *notes]

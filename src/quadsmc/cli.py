@@ -73,23 +73,6 @@ def _show_table(title: str, columns: list[str], rows: list[list[str]],
     out_console.print(table)
 
 
-def _plain(cell) -> str:
-    if isinstance(cell, Text):
-        return cell.plain
-    try:
-        return Text.from_markup(str(cell), emoji=False).plain
-    except Exception:  # noqa: BLE001 - not markup: as it is
-        return str(cell)
-
-
-def _show_rich_table(table: Table) -> None:
-    """A Rich table built elsewhere (the benchmark's) through :func:`_show_table`."""
-    cols = table.columns
-    n = max((len(c._cells) for c in cols), default=0)
-    rows = [[_plain(c._cells[i]) if i < len(c._cells) else "" for c in cols] for i in range(n)]
-    _show_table(_plain(table.title or ""), [_plain(c.header) for c in cols], rows)
-
-
 def _fmt(v) -> str:
     if v is None:
         return "-"
@@ -100,6 +83,12 @@ def _fmt(v) -> str:
             return "never"
         return f"{v:.4g}"
     return str(v)
+
+
+#: the --max-memory option of every command that allocates flights
+MaxMemory = Annotated[Optional[str], typer.Option(
+    "--max-memory", help="refuse (before allocating) if the estimated peak memory is above "
+                         "this, e.g. 2G, 500M (default: half the machine's memory)")]
 
 
 def _max_memory(text: Optional[str]) -> Optional[int]:
@@ -123,10 +112,7 @@ def run(
         "--gains", help="TOML file whose [controller] table (gains and options, e.g. "
                         "quadsmc tune's best-gains.toml) overrides the scenario's; --set "
                         "still wins")] = None,
-    max_memory: Annotated[Optional[str], typer.Option(
-        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
-                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
-                          ] = None,
+    max_memory: MaxMemory = None,
 ) -> None:
     """Run a scenario: writes trajectory.csv and metrics.json (one folder per case)."""
     from .studies.run import run_scenario
@@ -155,10 +141,7 @@ def reproduce(
     quick: Annotated[bool, typer.Option(help="short horizons (for tests)")] = False,
     update_readme: Annotated[Optional[Path], typer.Option(
         help="rewrite the claims table of this README from claims.json")] = None,
-    max_memory: Annotated[Optional[str], typer.Option(
-        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
-                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
-                          ] = None,
+    max_memory: MaxMemory = None,
 ) -> None:
     """Run every thesis scenario in ideal and physical mode; write the figures,
     claims.json / claims.md (C1-C12 measured and judged) and metrics.csv."""
@@ -261,10 +244,7 @@ def sweep(
     mode: Annotated[Optional[str], typer.Option(help="ideal | physical")] = None,
     set_: Annotated[Optional[list[str]], typer.Option("--set", help="override, e.g. params.m=0.6")] = None,
     out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
-    max_memory: Annotated[Optional[str], typer.Option(
-        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
-                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
-                          ] = None,
+    max_memory: MaxMemory = None,
 ) -> None:
     """Sweep a scenario over a grid (and Monte Carlo draws): writes results.parquet
     (one row per case: parameters, status, metrics from a 100 Hz log) and
@@ -315,10 +295,10 @@ def bench(
     except MemoryError:
         _fail(_OOM)
     for item in shown:
-        if isinstance(item, Table) and not out_console.is_terminal:
-            _show_rich_table(item)          # off a terminal: whole, as Markdown
-        else:
-            out_console.print(item, soft_wrap=isinstance(item, str))
+        if isinstance(item, str):
+            out_console.print(item, markup=False, highlight=False, soft_wrap=True)
+        else:          # the benchmark's TableData
+            _show_table(item.title, item.columns, item.rows, item.styles)
     out_console.print(f"bench.json written to {out}", markup=False, highlight=False,
                       soft_wrap=True)
 
@@ -360,10 +340,7 @@ def tune(
     set_: Annotated[Optional[list[str]], typer.Option(
         "--set", help="override for every scenario, e.g. duration=10")] = None,
     out: Annotated[Optional[Path], typer.Option(help="output folder")] = None,
-    max_memory: Annotated[Optional[str], typer.Option(
-        "--max-memory", help="refuse (before allocating) if the estimated peak memory is "
-                             "above this, e.g. 2G, 500M (default: half the machine's memory)")
-                          ] = None,
+    max_memory: MaxMemory = None,
 ) -> None:
     """Tune controller gains with a genetic algorithm (pymoo), every candidate flown on
     every scenario case by the batched kernel: writes best-gains.toml (for quadsmc run

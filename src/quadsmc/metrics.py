@@ -290,10 +290,9 @@ def flight_metrics(df, band: float = 0.02, t_from: float = 1.0) -> dict[str, dic
         y, ref = df[col].to_numpy(), df[rcol].to_numpy()
         u = df[ucol].to_numpy() if ucol else None
         m = channel_metrics(t, y, ref, u=u, band=band, t_from=t_from)
-        if ch != "z":
-            m["settling_time"] = settling_time(t, y, ref, band=band, scale=1.0)
         if not is_step_channel(ref):
-            for k in STEP_METRICS:
-                m[k] = math.nan
+            m.update(dict.fromkeys(STEP_METRICS, math.nan))
+        elif ch != "z":
+            m["settling_time"] = settling_time(t, y, ref, band=band, scale=1.0)
         out[ch] = m
     return out

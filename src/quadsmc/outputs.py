@@ -36,7 +36,6 @@ MANIFEST = ".quadsmc-manifest.json"
 FORMAT = 1
 DEFAULT_ROOT = Path("quadsmc-out")
 SLUG_MAX = 64
-_TMP_DIR = re.compile(r"\.tmp-(\d+)-[0-9a-f]+$")
 _TMP_FILE = re.compile(r"^\.tmp-(\d+)-[0-9a-f]+-")
 
 

@@ -59,7 +59,7 @@ def _col(data, name: str):
 def flight_status(kernel_status: str, data, scenario, airframe=None) -> str:
     """The status of one flight from the kernel's status, its logged
     trajectory ``data`` (a DataFrame with the columns of
-    :data:`quadsmc.sim.layout.COLUMNS`), its scenario and (optionally) its
+    :data:`quadsmc.sim.layout.COMMON_COLUMNS`, then the controller's), its scenario and (optionally) its
     plant airframe (for ``w_max``)."""
     if kernel_status != "finished":
         return kernel_status

@@ -37,6 +37,10 @@ from ..jit import Layout
 OUT_U, OUT_PHI_REF, OUT_THETA_REF = 0, 4, 5
 N_OUT = 6
 
+#: a per-channel gain table of a parameter model (``{ z = 30 }`` over the
+#: preset), or one number for every channel (channels of ``state.CHANNELS``)
+ChannelGains = dict[str, float] | float
+
 
 def step_signature(t, dtc, meas, Om, dhat, sat, R, C, cs, out):
     """The contract of ``ControllerSpec.step`` (documentation only).

@@ -33,7 +33,7 @@ from ..params import A_B, A_G, A_IXX, A_IYY, A_IZZ, A_M, A_WMAX, N_AIRFRAME, Air
 from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
 from ..state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, CHANNELS, DPHI, DPSI,
                      DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z)
-from .base import N_OUT, OUT_PHI_REF, OUT_THETA_REF, ControllerSpec
+from .base import N_OUT, OUT_PHI_REF, OUT_THETA_REF, ChannelGains, ControllerSpec
 from .outer_loop import filter_accel, filter_advance, thrust_and_attitude
 
 # --- layouts: declared once, offsets derived by name -------------------------------
@@ -80,8 +80,6 @@ PRESETS: dict[str, dict[str, dict[str, float]]] = {
                               "z": 3.0, "x": 2.0, "y": 2.0}),
 }
 
-#: one number for every channel, or a table such as ``{ z = 9.0 }`` over the preset
-ChannelGains = dict[str, float] | float
 
 
 class PDParams(BaseModel):

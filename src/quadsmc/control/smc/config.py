@@ -14,6 +14,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from ..base import ChannelGains
 from ...params import Airframe, GAIN_PRESETS, gains as resolve_gains
 from .layout import (C_FILT_WN, C_FILT_ZETA, C_FREEZE, C_GAMMA_M, C_LAW, C_LIFT, C_LIFT_MASS,
                      C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_PREFILTER,
@@ -22,8 +23,6 @@ from .layout import (C_FILT_WN, C_FILT_ZETA, C_FREEZE, C_GAMMA_M, C_LAW, C_LIFT,
 
 PosF = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegF = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-#: a per-channel table such as ``{ z = 30 }``, or one number for every channel
-ChannelGains = dict[str, float] | float
 
 
 class _Options(BaseModel):
