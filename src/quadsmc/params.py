@@ -269,6 +269,17 @@ GAIN_PRESETS["dob-asmc"] = {
            "z": 0.0},
 }
 
+# the claims configuration (docs/claims-config.md): dob-asmc's gains with a
+# stiffer z surface (the observer carries the weight's error and the wind, so
+# the surface can be faster than physical-asmc's), chosen by a seeded local
+# search on the claims' thresholds (docs/claims-config.md, "How the values were
+# found")
+GAIN_PRESETS["claims"] = {
+    **GAIN_PRESETS["dob-asmc"],
+    "lam": {**GAIN_PRESETS["dob-asmc"]["lam"], "z": 4.0},
+    "kp": {**GAIN_PRESETS["dob-asmc"]["kp"], "z": 6.0},
+}
+
 
 def airframe(preset: str = "thesis-table-5.1", **overrides: float) -> Airframe:
     """A preset airframe with overrides (validated)."""

@@ -157,6 +157,10 @@ class ControllerSpec:
     #: the estimator stage (``quadsmc.estimators``) a flight of this
     #: controller runs when its scenario has no ``[estimator]`` table
     estimator: str = "none"
+    #: that estimator's parameters when the scenario has no ``[estimator]``
+    #: table (a table replaces them: its missing fields take the estimator's
+    #: own defaults)
+    estimator_defaults: dict = field(default_factory=dict)
 
     def info_columns(self) -> tuple[str, ...]:
         return self.info.columns()

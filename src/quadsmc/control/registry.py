@@ -24,6 +24,7 @@ _SPECS: tuple[ControllerSpec, ...] = (
     se3.SPEC,
     stsmc.SPEC,
     smc.DOB_ASMC,
+    smc.ASMC_CLAIMS,
     indi.SPEC,
 )
 

@@ -180,7 +180,8 @@ class Scenario(_Strict):
         table, else the controller's default estimator with its defaults."""
         if self.estimator is not None:
             return self.estimator
-        return ESTIMATORS[self.controller_spec().estimator].params_model()
+        spec = self.controller_spec()
+        return ESTIMATORS[spec.estimator].params_model(**spec.estimator_defaults)
 
     def estimator_spec(self):
         return ESTIMATORS[self.estimator_params().name]

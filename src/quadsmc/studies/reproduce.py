@@ -29,7 +29,16 @@ PHYSICAL_ASMC = {"thesis-nominal": "physical-nominal", "thesis-wind": "physical-
                  "thesis-mass": "physical-mass", "thesis-smc-nominal": "physical-smc-nominal",
                  "thesis-smc-wind": "physical-smc-wind"}
 NEW = "physical-asmc"
-CLAIM_MODES = MODES + (NEW,)
+#: the claims configuration (docs/claims-config.md), physical mode, against the
+#: same retuned classical SMC for C9-C11
+CLAIMS_CFG = "physical-claims"
+CLAIMS_SCENARIOS = {"thesis-nominal": "claims-nominal", "thesis-wind": "claims-wind",
+                    "thesis-mass": "claims-mass", "thesis-smc-nominal": "physical-smc-nominal",
+                    "thesis-smc-wind": "physical-smc-wind"}
+#: the columns beyond the two modes: column -> the physical-mode scenario
+#: flown for each thesis scenario (one not named: the thesis scenario itself)
+COLUMNS = {NEW: PHYSICAL_ASMC, CLAIMS_CFG: CLAIMS_SCENARIOS}
+CLAIM_MODES = MODES + tuple(COLUMNS)
 QUICK_DURATION = 1.0
 MODE_NOTES = {
     "ideal": "the thesis's conditions: reduced model, U applied as commanded, thesis gains "
@@ -39,13 +48,19 @@ MODE_NOTES = {
     NEW: "the physical-flight ASMC (docs/physical-asmc.md) in physical mode: scenarios "
          "physical-nominal, -wind, -mass (0.1-7 kg), and classical SMC retuned to fly "
          "(physical-smc-*) for C9-C11",
+    CLAIMS_CFG: "the claims configuration asmc-claims (docs/claims-config.md: dob-asmc with the "
+                "gains and options \"claims\", observer wn = 40 rad/s) in physical mode, one gain set: "
+                "scenarios claims-nominal, -wind, -mass (0.1-7 kg); C9-C11 against the same "
+                "retuned classical SMC (physical-smc-*)",
 }
 
 
 def _jobs(scenarios, modes):
     jobs = [(s, m) for s in scenarios for m in modes]
     if "physical" in modes:
-        jobs += [(PHYSICAL_ASMC[s], "physical") for s in scenarios if s in PHYSICAL_ASMC]
+        for col in COLUMNS.values():
+            jobs += [(col[s], "physical") for s in scenarios
+                     if s in col and (col[s], "physical") not in jobs]
     return jobs
 
 
@@ -77,14 +92,16 @@ def run_all(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES, progre
 
 
 def claim_view(results) -> dict:
-    """results keyed by thesis scenario with a third column: the physical-flight
-    ASMC's scenarios (and the thesis open-loop runs in physical mode)."""
+    """results keyed by thesis scenario with a column per entry of
+    :data:`COLUMNS`: the physical-flight ASMC's scenarios, the claims
+    configuration's (and the thesis open-loop runs in physical mode)."""
     view = {}
     for scen in THESIS_SCENARIOS:
         by_mode = dict(results.get(scen, {}))
-        new = results.get(PHYSICAL_ASMC.get(scen, scen), {}).get("physical")
-        if new is not None:
-            by_mode[NEW] = new
+        for name, col in COLUMNS.items():
+            rs = results.get(col.get(scen, scen), {}).get("physical")
+            if rs is not None:
+                by_mode[name] = rs
         view[scen] = by_mode
     return view
 

@@ -3,8 +3,8 @@ physical-flight ASMC share one law (:mod:`.law`, as stages) and one layout
 (:mod:`.layout`); they differ in their parameter models (:mod:`.config`)."""
 
 from ..base import ControllerSpec
-from .config import (ClassicalSMC, DobASMC, PhysicalASMC, SlidingModeParams, ThesisASMC,
-                     pack_sliding_mode)
+from .config import (ClaimsASMC, ClassicalSMC, DobASMC, PhysicalASMC, SlidingModeParams,
+                     ThesisASMC, pack_sliding_mode)
 from .layout import INFO, INFO_DHAT, PARAMS, STATE
 from .law import sliding_mode_step
 
@@ -34,5 +34,14 @@ DOB_ASMC = _spec("dob-asmc",
                  {"gains": "dob-asmc (physical-asmc, ki = 0 on phi, theta, psi, z)",
                   "options": "physical"},
                  info=INFO_DHAT, estimator="dob")
+#: the observer rate of the claims configuration [rad/s] (docs/claims-config.md)
+CLAIMS_DOB_WN = 40.0
+ASMC_CLAIMS = _spec("asmc-claims",
+                    "the claims configuration: dob-asmc with per-channel prefilters, a "
+                    "stiffer z surface and a 40 rad/s observer (docs/claims-config.md)",
+                    ClaimsASMC, ("lam", "kp", "ki", "beta"),
+                    {"gains": "claims", "options": "claims", "estimator": "dob, wn = 40"},
+                    info=INFO_DHAT, estimator="dob",
+                    estimator_defaults={"wn": CLAIMS_DOB_WN})
 
-__all__ = ["ASMC", "SMC", "ASMC_PHYSICAL", "DOB_ASMC", "SlidingModeParams"]
+__all__ = ["ASMC", "SMC", "ASMC_PHYSICAL", "ASMC_CLAIMS", "DOB_ASMC", "SlidingModeParams"]

@@ -18,6 +18,7 @@ from ..base import ChannelGains
 from ...params import Airframe, GAIN_PRESETS, gains as resolve_gains
 from .layout import (C_DHAT, C_FILT_WN, C_FILT_ZETA, C_FREEZE, C_GAMMA_M, C_LAW, C_LIFT, C_LIFT_MASS,
                      C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_PREFILTER,
+                     C_PREFILTER_PSI, C_PREFILTER_Z,
                      C_SWITCH, C_TCAP, C_THRUST_TILT, C_TILT_MAX, FREEZE_ALL, FREEZE_CHANNEL,
                      FREEZE_OFF, GAIN_BLOCKS, LAW_CODES, PARAMS, SW_CODES)
 
@@ -35,6 +36,14 @@ class Liftoff(_Options):
     height: PosF = Field(description="lift height above the start [m]")
     identify_mass: bool = Field(False, description="set the mass estimate from the "
                                                    "climb's momentum (m (dv + g dt) = int F dt)")
+
+
+class Prefilter(_Options):
+    """Initial-error prefilter rates per channel group (one number: all)."""
+
+    xy: PosF = Field(description="rate of the x and y offsets [rad/s]")
+    z: PosF = Field(description="rate of the z offset [rad/s]")
+    psi: PosF = Field(description="rate of the yaw offset [rad/s]")
 
 
 class MassAdaptation(_Options):
@@ -66,6 +75,12 @@ OPTION_PRESETS: dict[str, dict[str, Any]] = {
         "torque_cap": 1.17, "filter_wn": 36.6, "prefilter": 4.13, "tilt_max": 0.8,
     },
 }
+# the claims configuration (docs/claims-config.md), flown by dob-asmc with the
+# gains "claims": the physical options with per-channel prefilter rates
+OPTION_PRESETS["claims"] = {
+    **OPTION_PRESETS["physical"],
+    "prefilter": {"xy": 5.5, "z": 6.0, "psi": 12.0},
+}
 _OFFABLE = ("options", "liftoff", "mass", "mass_scaling", "antiwindup", "torque_cap", "prefilter")
 
 
@@ -95,8 +110,11 @@ class SlidingModeParams(BaseModel):
     filter_wn: PosF = Field(60.0, description="command filter natural frequency [rad/s]")
     filter_zeta: PosF = Field(1.0, description="command filter damping")
     tilt_max: float = Field(1.2, gt=0, lt=math.pi / 2, description="desired tilt limit [rad]")
-    options: Literal["physical"] | None = Field(None, description="named option preset")
-    prefilter: PosF | None = Field(None, description="initial-error prefilter rate [rad/s]")
+    options: Literal["physical", "claims"] | None = Field(None, description="named option "
+                                                                           "preset")
+    prefilter: PosF | Prefilter | None = Field(
+        None, description="initial-error prefilter rate [rad/s]: one for x, y, z, psi, or a "
+                          "table {xy, z, psi}")
     liftoff: Liftoff | None = None
     mass: MassAdaptation | None = None
     mass_scaling: MassScaling | None = None
@@ -169,7 +187,11 @@ def pack_sliding_mode(p: SlidingModeParams, model: Airframe) -> np.ndarray:
         C[C_M_LO], C[C_M_HI] = MassAdaptation.model_fields["bounds"].default
     C[C_THRUST_TILT] = float(p.thrust_tilt)
     C[C_FREEZE] = {None: FREEZE_OFF, "all": FREEZE_ALL, "channel": FREEZE_CHANNEL}[p.antiwindup]
-    C[C_PREFILTER] = p.prefilter or 0.0
+    pf = p.prefilter
+    if isinstance(pf, Prefilter):
+        C[C_PREFILTER], C[C_PREFILTER_Z], C[C_PREFILTER_PSI] = pf.xy, pf.z, pf.psi
+    else:
+        C[C_PREFILTER] = C[C_PREFILTER_Z] = C[C_PREFILTER_PSI] = pf or 0.0
     if p.liftoff is not None:
         C[C_LIFT] = p.liftoff.height
         C[C_LIFT_MASS] = float(p.liftoff.identify_mass)
@@ -218,7 +240,8 @@ class PhysicalASMC(SlidingModeParams):
 
     name: Literal["asmc-physical"] = "asmc-physical"
     gains: str = Field("physical-asmc", description="gain preset")
-    options: Literal["physical"] | None = Field("physical", description="named option preset")
+    options: Literal["physical", "claims"] | None = Field("physical", description="named "
+                                                                               "option preset")
 
 
 
@@ -232,3 +255,15 @@ class DobASMC(PhysicalASMC):
 
     def uses_dhat(self) -> bool:
         return True
+
+
+class ClaimsASMC(DobASMC):
+    """The claims configuration (docs/claims-config.md): dob-asmc with the gains
+    and options "claims" and the observer at 40 rad/s, one gain set for the
+    nominal, wind and mass scenarios."""
+
+    name: Literal["asmc-claims"] = "asmc-claims"
+    gains: str = Field("claims", description="gain preset")
+    options: Literal["physical", "claims"] | None = Field("claims", description="named "
+                                                                             "option preset")
+

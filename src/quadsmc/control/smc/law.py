@@ -50,6 +50,7 @@ from ..outer_loop import filter_accel, filter_advance, thrust_and_attitude
 from .layout import (C_BETA, C_DEAD, C_DHAT, C_EPS, C_FILT_WN, C_FILT_ZETA, C_FREEZE, C_GAMMA0,
                      C_GAMMA_M, C_GMAX, C_K, C_KI, C_KP, C_LAM, C_LAW, C_LIFT, C_LIFT_MASS,
                      C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_PREFILTER,
+                     C_PREFILTER_PSI, C_PREFILTER_Z,
                      C_SIGMA, C_SWITCH, C_TCAP, C_THRUST_TILT, C_TILT_MAX, FREEZE_ALL,
                      FREEZE_CHANNEL, I_AX, I_AY, I_DHAT, I_DPHI_REF, I_DTHETA_REF, I_GAMMA,
                      I_MHAT,
@@ -291,14 +292,17 @@ def sliding_mode_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
     if C[C_LIFT] > 0.0 and cs[S_AIR] == 0.0:
         liftoff_hold(t, dtc, obs, C, cs, xr, dxr, ddxr, yr, dyr, ddyr)
     wp, tau, tau_xy = C[C_PREFILTER], t - cs[S_T0], t - cs[S_T0XY]
+    wz, wpsi = C[C_PREFILTER_Z], C[C_PREFILTER_PSI]
     if wp > 0.0:   # track r - o: the initial errors decay smoothly
         o, do, ddo = prefilter_offset(cs[S_E0], cs[S_DE0], cs[S_DDE0], wp, tau_xy)
         xr, dxr, ddxr = xr - o, dxr - do, ddxr - ddo
         o, do, ddo = prefilter_offset(cs[S_E0 + 1], cs[S_DE0 + 1], cs[S_DDE0 + 1], wp, tau_xy)
         yr, dyr, ddyr = yr - o, dyr - do, ddyr - ddo
-        o, do, ddo = prefilter_offset(cs[S_E0 + 2], cs[S_DE0 + 2], cs[S_DDE0 + 2], wp, tau)
+    if wz > 0.0:
+        o, do, ddo = prefilter_offset(cs[S_E0 + 2], cs[S_DE0 + 2], cs[S_DDE0 + 2], wz, tau)
         zr, dzr, ddzr = zr - o, dzr - do, ddzr - ddo
-        o, do, ddo = prefilter_offset(cs[S_E0 + 3], cs[S_DE0 + 3], cs[S_DDE0 + 3], wp, tau)
+    if wpsi > 0.0:
+        o, do, ddo = prefilter_offset(cs[S_E0 + 3], cs[S_DE0 + 3], cs[S_DDE0 + 3], wpsi, tau)
         psr, dpsr, ddpsr = psr - o, dpsr - do, ddpsr - ddo
     m_hat = cs[S_MHAT]
     Ixx, Iyy, Izz, Im = C[A_IXX], C[A_IYY], C[A_IZZ], C[A_IM]

@@ -28,7 +28,7 @@ PARAMS = Layout(
     ("m_lo", 1), ("m_hi", 1),      # mass estimate bounds [kg]
     ("thrust_tilt", 1),            # 1: limit the tilt so that the thrust stays available
     ("freeze", 1),                 # FREEZE_*: anti-windup while saturated
-    ("prefilter", 1),              # initial-error prefilter rate [rad/s], 0 = off
+    ("prefilter", 1),              # initial-error prefilter rate of x, y [rad/s], 0 = off
     ("lift", 1),                   # hold the horizontal loop until z - z0 exceeds this [m]
     ("tcap", 1),                   # torque cap multiple, 0 = off
     ("mscale", 1),                 # attitude loop scaled with the lift-off mass (floor; 0 = off)
@@ -37,15 +37,17 @@ PARAMS = Layout(
     ("lift_mass", 1),              # 1: identify the mass at lift-off from the climb
     ("mknee", 1),                  # mass ratio below which the scaling starts
     ("dhat", 1),                   # 1: the estimator's dhat in the equivalent control (dob-asmc)
+    ("prefilter_z", 1),            # the prefilter rate of z [rad/s] (= prefilter if one rate)
+    ("prefilter_psi", 1),          # the prefilter rate of psi [rad/s]
 )
 (C_LAM, C_BETA, C_K, C_EPS, C_GAMMA0, C_GMAX, C_KP, C_KI, C_SIGMA, C_DEAD) = PARAMS.starts(
     *GAIN_BLOCKS)
 (C_LAW, C_SWITCH, C_FILT_WN, C_FILT_ZETA, C_TILT_MAX, C_GAMMA_M, C_M_LO, C_M_HI,
  C_THRUST_TILT, C_FREEZE, C_PREFILTER, C_LIFT, C_TCAP, C_MSCALE, C_MSCALE_XY, C_MREL,
- C_LIFT_MASS, C_MKNEE, C_DHAT) = PARAMS.starts(
+ C_LIFT_MASS, C_MKNEE, C_DHAT, C_PREFILTER_Z, C_PREFILTER_PSI) = PARAMS.starts(
     "law", "switching", "filter_wn", "filter_zeta", "tilt_max", "gamma_m", "m_lo", "m_hi",
     "thrust_tilt", "freeze", "prefilter", "lift", "tcap", "mscale", "mscale_xy", "mrel",
-    "lift_mass", "mknee", "dhat")
+    "lift_mass", "mknee", "dhat", "prefilter_z", "prefilter_psi")
 
 STATE = Layout(
     ("gamma", CHANNELS),           # adaptive gains
