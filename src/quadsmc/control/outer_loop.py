@@ -2,6 +2,11 @@
 accelerations -> collective thrust and desired roll/pitch (with thrust and
 tilt limits), and the second-order command filter that gives the attitude
 loop its reference rates and accelerations.
+
+:func:`appendix_b_references` is the other reading of the thesis's outer loop
+(Husen 2023, Appendix B; docs/thesis-notes.md row 10), an option of the
+sliding-mode family: virtual controls Ux, Uy of ``x'' = U1 Ux / m``,
+``y'' = U1 Uy / m`` and the measured x, y as the roll and pitch references.
 """
 
 from __future__ import annotations
@@ -72,6 +77,32 @@ def thrust_and_attitude(ax, ay, az, phi, theta, psi, m_hat, g, tilt_max, thrust_
     phi_d = min(tmax, max(-tmax, math.asin(sphi_d)))
     theta_d = min(tmax, max(-tmax, math.atan2(cpsi * hx + spsi * hy, gz)))
     return U1, phi_d, theta_d, az, capped, z_floor
+
+
+@jitable_inline
+def appendix_b_references(ax, ay, az, phi, theta, m_hat, g, x, dx, y, dy):
+    """Collective thrust and roll/pitch references as Appendix B's code computes
+    them (the literal reading of docs/thesis-notes.md row 10).
+
+    U1 = m_hat (g + az) / (cos phi cos theta) (Appendix B's altitude law in
+    z up, erratum 1; the tilt floor 0.05 of :func:`thrust_and_attitude`).
+    The x/y laws' desired accelerations become Appendix B's virtual controls
+    through its translational model x'' = U1 Ux / m, y'' = U1 Uy / m:
+    Ux = m_hat ax / U1, Uy = m_hat ay / U1, both 0 when U1 = 0.  The roll
+    law's reference, rate and acceleration are Appendix B's ``X``,
+    ``X_dot``, ``X_dot_dot`` (e1 = X - phi): the measured x, x' and the x
+    acceleration of that model, U1 Ux / m_hat; pitch's are y, y' and
+    U1 Uy / m_hat.  No scaling, no sign change, no tilt limit, no command
+    filter (Appendix B has none).
+
+    Returns (U1, phi_r, dphi_r, ddphi_r, theta_r, dtheta_r, ddtheta_r).
+    """
+    tilt = max(math.cos(phi) * math.cos(theta), 0.05)
+    U1 = m_hat * (g + az) / tilt
+    Ux, Uy = 0.0, 0.0
+    if U1 != 0.0:
+        Ux, Uy = m_hat * ax / U1, m_hat * ay / U1
+    return U1, x, dx, U1 * Ux / m_hat, y, dy, U1 * Uy / m_hat
 
 
 @jitable_inline

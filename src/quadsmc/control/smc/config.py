@@ -17,9 +17,10 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from ..base import ChannelGains
 from ...params import Airframe, GAIN_PRESETS, gains as resolve_gains
 from .layout import (C_DHAT, C_FILT_WN, C_FILT_ZETA, C_FREEZE, C_GAMMA_M, C_LAW, C_LIFT, C_LIFT_MASS,
-                     C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_PREFILTER,
-                     C_SWITCH, C_TCAP, C_THRUST_TILT, C_TILT_MAX, FREEZE_ALL, FREEZE_CHANNEL,
-                     FREEZE_OFF, GAIN_BLOCKS, LAW_CODES, PARAMS, SW_CODES)
+                     C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_OUTER,
+                     C_PREFILTER, C_SWITCH, C_TCAP, C_THRUST_TILT, C_TILT_MAX, FREEZE_ALL,
+                     FREEZE_CHANNEL, FREEZE_OFF, GAIN_BLOCKS, LAW_CODES, OUTER_CODES, PARAMS,
+                     SW_CODES)
 
 PosF = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegF = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -107,6 +108,12 @@ class SlidingModeParams(BaseModel):
     torque_cap: PosF | None = Field(None, description="cap the torques at this multiple of "
                                                        "what U1 allows without raising the "
                                                        "collective")
+    outer_loop: Literal["thrust-vector", "literal"] = Field(
+        "thrust-vector",
+        description="thrust-vector: desired roll/pitch point the thrust along the x/y law's "
+                    "desired accelerations [rad] (default) | literal: Appendix B's reading, "
+                    "virtual controls Ux, Uy of x'' = U1 Ux / m and the measured x, y "
+                    "[m] as the roll, pitch references (docs/thesis-notes.md row 10)")
 
     @model_validator(mode="before")
     @classmethod
@@ -123,6 +130,13 @@ class SlidingModeParams(BaseModel):
             if merged.get(key) is False:
                 merged[key] = None
         return merged
+
+    @model_validator(mode="after")
+    def _literal_has_no_tilt_limit(self):
+        if self.outer_loop == "literal" and self.thrust_tilt:
+            raise ValueError("outer_loop = 'literal' (Appendix B) has no thrust-limited tilt; "
+                             "set thrust_tilt = false")
+        return self
 
     @field_validator("gains")
     @classmethod
@@ -181,6 +195,7 @@ def pack_sliding_mode(p: SlidingModeParams, model: Airframe) -> np.ndarray:
     else:
         C[C_MKNEE] = 1.0
     C[C_DHAT] = float(p.uses_dhat())
+    C[C_OUTER] = OUTER_CODES[p.outer_loop]
     return C
 
 

@@ -28,6 +28,13 @@ desired attitude (:mod:`..outer_loop`), the command filter, the attitude law
 Physical-flight options (all off in the thesis's controller) are documented
 in docs/physical-asmc.md.
 
+``outer_loop = "literal"`` (the ``outer`` slot) replaces the thrust and
+desired-attitude stage and the command filter by Appendix B's reading
+(:func:`..outer_loop.appendix_b_references`, docs/thesis-notes.md row 10):
+the x/y laws give virtual controls Ux, Uy of x'' = U1 Ux / m, and the roll
+and pitch laws track the measured x and y, with x', y' and U1 Ux / m,
+U1 Uy / m as their reference rates and accelerations.
+
 The estimator's disturbance (``dhat``, off but for dob-asmc: the ``dhat``
 slot of the parameter vector): with it the equivalent control also cancels
 the estimate, U = (r'' - f - dhat + ...) / b on roll, pitch and yaw and the
@@ -46,14 +53,16 @@ from ...reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
 from ...state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, DPHI, DPSI, DTHETA, DX,
                       DY, DZ, PHI, PSI, THETA, X, Y, Z)
 from ..base import N_OUT, OUT_PHI_REF, OUT_THETA_REF
-from ..outer_loop import filter_accel, filter_advance, thrust_and_attitude
+from ..outer_loop import (appendix_b_references, filter_accel, filter_advance,
+                          thrust_and_attitude)
 from .layout import (C_BETA, C_DEAD, C_DHAT, C_EPS, C_FILT_WN, C_FILT_ZETA, C_FREEZE, C_GAMMA0,
                      C_GAMMA_M, C_GMAX, C_K, C_KI, C_KP, C_LAM, C_LAW, C_LIFT, C_LIFT_MASS,
-                     C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_PREFILTER,
+                     C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_OUTER,
+                     C_PREFILTER,
                      C_SIGMA, C_SWITCH, C_TCAP, C_THRUST_TILT, C_TILT_MAX, FREEZE_ALL,
                      FREEZE_CHANNEL, I_AX, I_AY, I_DHAT, I_DPHI_REF, I_DTHETA_REF, I_GAMMA,
                      I_MHAT,
-                     I_S, LAW_FIXED, LAW_INTEGRAL, LAW_PROPORTIONAL, S_AIR, S_DDE0, S_DE0,
+                     I_S, LAW_FIXED, LAW_INTEGRAL, LAW_PROPORTIONAL, OUTER_LITERAL, S_AIR, S_DDE0, S_DE0,
                      S_E0, S_FILT, S_FLAG, S_GAMMA, S_ID_F, S_ID_M, S_ID_T, S_ID_V, S_INT,
                      S_MHAT, S_STARTED, S_T0, S_T0XY, S_Z0, SW_TANH)
 
@@ -319,19 +328,28 @@ def sliding_mode_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
         az = az - dhat[3]
         for i in range(4):
             info[I_DHAT + i] = dhat[i]
-    U1, phi_d, theta_d, az, capped, z_floor = thrust_and_attitude(
-        ax, ay, az, phi, theta, psi, m_hat, C[A_G], C[C_TILT_MAX], C[C_THRUST_TILT],
-        C[A_B], C[A_WMAX])
-    # command filter: phi_f'' = wn^2 (phi_d - phi_f) - 2 zeta wn phi_f'
-    if first:
-        cs[S_FILT], cs[S_FILT + 1] = phi_d, 0.0
-        cs[S_FILT + 2], cs[S_FILT + 3] = theta_d, 0.0
+    literal = C[C_OUTER] == OUTER_LITERAL
+    if literal:
+        # Appendix B's reading: virtual controls of x'' = U1 Ux / m, and the
+        # measured x, y as the roll, pitch references (no command filter)
+        U1, phr, dphr, ddphr, thr, dthr, ddthr = appendix_b_references(
+            ax, ay, az, phi, theta, m_hat, C[A_G], obs[X], obs[DX], obs[Y], obs[DY])
+        phi_d, theta_d, capped, z_floor = phr, thr, False, False
         cs[S_STARTED] = 1.0
-    wn, zeta = sc * C[C_FILT_WN], C[C_FILT_ZETA]
-    phr, dphr = cs[S_FILT], cs[S_FILT + 1]
-    thr, dthr = cs[S_FILT + 2], cs[S_FILT + 3]
-    ddphr = filter_accel(wn, zeta, phi_d, phr, dphr)
-    ddthr = filter_accel(wn, zeta, theta_d, thr, dthr)
+    else:
+        U1, phi_d, theta_d, az, capped, z_floor = thrust_and_attitude(
+            ax, ay, az, phi, theta, psi, m_hat, C[A_G], C[C_TILT_MAX], C[C_THRUST_TILT],
+            C[A_B], C[A_WMAX])
+        # command filter: phi_f'' = wn^2 (phi_d - phi_f) - 2 zeta wn phi_f'
+        if first:
+            cs[S_FILT], cs[S_FILT + 1] = phi_d, 0.0
+            cs[S_FILT + 2], cs[S_FILT + 3] = theta_d, 0.0
+            cs[S_STARTED] = 1.0
+        wn, zeta = sc * C[C_FILT_WN], C[C_FILT_ZETA]
+        phr, dphr = cs[S_FILT], cs[S_FILT + 1]
+        thr, dthr = cs[S_FILT + 2], cs[S_FILT + 3]
+        ddphr = filter_accel(wn, zeta, phi_d, phr, dphr)
+        ddthr = filter_accel(wn, zeta, theta_d, thr, dthr)
     # attitude (4.7, 4.14, 4.17): f from (3.26)-(3.28)
     f_phi = (Iyy - Izz) / Ixx * dtheta * dpsi + Im / Ixx * dtheta * Om
     f_theta = (Izz - Ixx) / Iyy * dphi * dpsi - Im / Iyy * dphi * Om
@@ -354,7 +372,8 @@ def sliding_mode_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
     info[I_DPHI_REF], info[I_DTHETA_REF] = dphr, dthr
     info[I_AX], info[I_AY] = ax, ay
     info[I_MHAT] = m_hat
-    cs[S_FILT], cs[S_FILT + 1] = filter_advance(phr, dphr, ddphr, dtc)
-    cs[S_FILT + 2], cs[S_FILT + 3] = filter_advance(thr, dthr, ddthr, dtc)
+    if not literal:
+        cs[S_FILT], cs[S_FILT + 1] = filter_advance(phr, dphr, ddphr, dtc)
+        cs[S_FILT + 2], cs[S_FILT + 3] = filter_advance(thr, dthr, ddthr, dtc)
     adapt(dtc, sat, C, cs, info, law, U1, U2, U3, U4, e_phi, e_theta, e_psi, e_z, e_x, e_y,
           az, m_hat, capped, z_floor, phi_d, theta_d, t_clip, y_clip)

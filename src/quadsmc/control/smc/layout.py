@@ -12,6 +12,9 @@ SW_TANH, SW_SIGN = 0, 1
 SW_CODES = {"tanh": SW_TANH, "sign": SW_SIGN}
 # anti-windup modes
 FREEZE_OFF, FREEZE_ALL, FREEZE_CHANNEL = 0.0, 1.0, 2.0
+# outer loops: the thrust-vector reading (default) | Appendix B's literal one
+OUTER_THRUST_VECTOR, OUTER_LITERAL = 0.0, 1.0
+OUTER_CODES = {"thrust-vector": OUTER_THRUST_VECTOR, "literal": OUTER_LITERAL}
 
 #: per-channel gain blocks (order of state.CHANNELS)
 GAIN_BLOCKS = ("lam", "beta", "K", "eps", "gamma0", "gamma_max", "kp", "ki", "sigma", "dead")
@@ -37,15 +40,16 @@ PARAMS = Layout(
     ("lift_mass", 1),              # 1: identify the mass at lift-off from the climb
     ("mknee", 1),                  # mass ratio below which the scaling starts
     ("dhat", 1),                   # 1: the estimator's dhat in the equivalent control (dob-asmc)
+    ("outer", 1),                  # OUTER_*: the outer loop's reading (thesis-notes row 10)
 )
 (C_LAM, C_BETA, C_K, C_EPS, C_GAMMA0, C_GMAX, C_KP, C_KI, C_SIGMA, C_DEAD) = PARAMS.starts(
     *GAIN_BLOCKS)
 (C_LAW, C_SWITCH, C_FILT_WN, C_FILT_ZETA, C_TILT_MAX, C_GAMMA_M, C_M_LO, C_M_HI,
  C_THRUST_TILT, C_FREEZE, C_PREFILTER, C_LIFT, C_TCAP, C_MSCALE, C_MSCALE_XY, C_MREL,
- C_LIFT_MASS, C_MKNEE, C_DHAT) = PARAMS.starts(
+ C_LIFT_MASS, C_MKNEE, C_DHAT, C_OUTER) = PARAMS.starts(
     "law", "switching", "filter_wn", "filter_zeta", "tilt_max", "gamma_m", "m_lo", "m_hi",
     "thrust_tilt", "freeze", "prefilter", "lift", "tcap", "mscale", "mscale_xy", "mrel",
-    "lift_mass", "mknee", "dhat")
+    "lift_mass", "mknee", "dhat", "outer")
 
 STATE = Layout(
     ("gamma", CHANNELS),           # adaptive gains
