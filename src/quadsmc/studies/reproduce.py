@@ -29,7 +29,16 @@ PHYSICAL_ASMC = {"thesis-nominal": "physical-nominal", "thesis-wind": "physical-
                  "thesis-mass": "physical-mass", "thesis-smc-nominal": "physical-smc-nominal",
                  "thesis-smc-wind": "physical-smc-wind"}
 NEW = "physical-asmc"
-CLAIM_MODES = MODES + (NEW,)
+#: further claims-table columns: name -> (mode, --set overrides, the thesis
+#: scenarios run with them); the column's other thesis scenarios (the open
+#: loop, which no override touches) are the mode's own runs
+EXTRA_COLUMNS: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
+    # Appendix B's literal outer loop (docs/thesis-notes.md row 10)
+    "ideal-literal": ("ideal", ('controller.outer_loop="literal"',),
+                      ("thesis-nominal", "thesis-wind", "thesis-mass", "thesis-smc-nominal",
+                       "thesis-smc-wind")),
+}
+CLAIM_MODES = MODES + (NEW,) + tuple(EXTRA_COLUMNS)
 QUICK_DURATION = 1.0
 MODE_NOTES = {
     "ideal": "the thesis's conditions: reduced model, U applied as commanded, thesis gains "
@@ -39,13 +48,22 @@ MODE_NOTES = {
     NEW: "the physical-flight ASMC (docs/physical-asmc.md) in physical mode: scenarios "
          "physical-nominal, -wind, -mass (0.1-7 kg), and classical SMC retuned to fly "
          "(physical-smc-*) for C9-C11",
+    "ideal-literal": "ideal mode with Appendix B's literal outer loop "
+                     "(controller.outer_loop = \"literal\"): the x/y laws' virtual controls "
+                     "Ux, Uy of x'' = U1 Ux / m, the measured x and y as the roll and pitch "
+                     "references (docs/thesis-notes.md row 10)",
 }
 
 
 def _jobs(scenarios, modes):
-    jobs = [(s, m) for s in scenarios for m in modes]
+    """(scenario, results key, mode, extra --set overrides) of every run."""
+    jobs = [(s, m, m, ()) for s in scenarios for m in modes]
     if "physical" in modes:
-        jobs += [(PHYSICAL_ASMC[s], "physical") for s in scenarios if s in PHYSICAL_ASMC]
+        jobs += [(PHYSICAL_ASMC[s], "physical", "physical", ()) for s in scenarios
+                 if s in PHYSICAL_ASMC]
+    for col, (mode, over, scens) in EXTRA_COLUMNS.items():
+        if mode in modes:
+            jobs += [(s, col, mode, over) for s in scenarios if s in scens]
     return jobs
 
 
@@ -55,22 +73,24 @@ def check_memory(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES,
     until the figures are drawn) would not fit."""
     from ..scenarios.build import build_batch
     sets = [f"duration={QUICK_DURATION}"] if quick else []
-    need = sum(memory.log_bytes(build_batch(load(s, sets=sets, mode=m)))
-               for s, m in _jobs(scenarios, modes))
+    need = sum(memory.log_bytes(build_batch(load(s, sets=sets + list(over), mode=m)))
+               for s, _, m, over in _jobs(scenarios, modes))
     memory.check(memory.RUN_COPIES * need, max_memory, "reproduce (every thesis scenario, "
                  "both modes)", "--quick runs short horizons")
 
 
 def run_all(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES, progress=None):
-    """results[scenario][mode] -> list of SimResult."""
+    """results[scenario][mode] -> list of SimResult (and results[scenario][column]
+    for the runs of :data:`EXTRA_COLUMNS`)."""
     results: dict[str, dict[str, list]] = {}
     sets = [f"duration={QUICK_DURATION}"] if quick else []
     jobs = _jobs(scenarios, modes)
     task = progress.add_task("simulating", total=len(jobs)) if progress else None
-    for scen, mode in jobs:
+    for scen, key, mode, over in jobs:
         if progress:
-            progress.update(task, description=f"{scen} [{mode}]")
-        results.setdefault(scen, {})[mode] = simulate(load(scen, sets=sets, mode=mode))
+            progress.update(task, description=f"{scen} [{key}]")
+        results.setdefault(scen, {})[key] = simulate(load(scen, sets=sets + list(over),
+                                                          mode=mode))
         if progress:
             progress.advance(task)
     return results
@@ -78,13 +98,19 @@ def run_all(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES, progre
 
 def claim_view(results) -> dict:
     """results keyed by thesis scenario with a third column: the physical-flight
-    ASMC's scenarios (and the thesis open-loop runs in physical mode)."""
+    ASMC's scenarios (and the thesis open-loop runs in physical mode); and the
+    :data:`EXTRA_COLUMNS` (their own runs, the mode's for the scenarios they
+    do not override)."""
     view = {}
     for scen in THESIS_SCENARIOS:
         by_mode = dict(results.get(scen, {}))
         new = results.get(PHYSICAL_ASMC.get(scen, scen), {}).get("physical")
         if new is not None:
             by_mode[NEW] = new
+        for col, (mode, _, scens) in EXTRA_COLUMNS.items():
+            rs = by_mode.get(col if scen in scens else mode)
+            if rs is not None:
+                by_mode[col] = rs
         view[scen] = by_mode
     return view
 
