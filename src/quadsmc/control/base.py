@@ -146,8 +146,10 @@ class ControllerSpec:
     tunable: tuple[str, ...] = ()
     #: named parameter presets (documentation; the model resolves them)
     presets: dict[str, str] = field(default_factory=dict)
-    #: False for a controller that ignores the measurements (open loop): the
-    #: conformance suite then skips the closed-loop properties
+    #: False for a controller that does not track the scenario's reference
+    #: (the open loop; the gym's body-rate loop ``rates``): the conformance
+    #: suite then skips the closed-loop properties, ``quadsmc compare`` leaves
+    #: it out
     closed_loop: bool = True
     #: per fidelity mode ("ideal", "physical"), parameter values that apply
     #: unless the scenario's [controller] table sets them: the documented

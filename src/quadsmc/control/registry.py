@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..errors import UNION_TAGS, QuadsmcError
 from ..estimators import ESTIMATORS
 from ..jit import JIT_OPTIONS, literal_pick, overload
-from . import indi, lqr, openloop, pd, pid, se3, smc, stsmc
+from . import indi, lqr, openloop, pd, pid, rates, se3, smc, stsmc
 from .base import ControllerSpec
 
 _SPECS: tuple[ControllerSpec, ...] = (
@@ -25,6 +25,7 @@ _SPECS: tuple[ControllerSpec, ...] = (
     stsmc.SPEC,
     smc.DOB_ASMC,
     indi.SPEC,
+    rates.SPEC,
 )
 
 #: name -> spec, in registry order
