@@ -12,13 +12,25 @@ each as a single-vehicle :class:`QuadEnv` (``gymnasium.make``) and as a
 :class:`QuadVectorEnv` of N vehicles stepped together by the batched kernel
 (``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``).
 
-How a step runs: the action sets the four rotor speeds of the open-loop
-controller (section 3.8, ``control/openloop.py``) in each vehicle's parameter
-row; one call of the kernel (``sim.kernel.run_kernel``) then advances every
+Two action modes (option ``action``):
+
+``"rotor_speeds"`` (default)
+    the action sets the four rotor speeds of the open-loop controller
+    (section 3.8, ``control/openloop.py``) in each vehicle's parameter row;
+    they reach the plant with the ``clamp`` allocation (the inverse mixer
+    returns the commanded speeds);
+``"thrust_rates"``
+    the action sets a collective thrust and body rates (T, p_d, q_d, r_d) in
+    the parameter row of the body-rate loop (``control/rates.py``): every
+    control period, inside the kernel, U = (T, J k_rate (w_d - w) + w x J w
+    + rotor gyroscopic term), w the body rates from the measured Euler rates
+    by the ZYX kinematics, then the scenario's allocation (physical
+    scenarios: ``airmode``, rotors clamped to [0, w_max]).
+
+One call of the kernel (``sim.kernel.run_kernel``) then advances every
 vehicle by one control period (``ctrl_every`` RK4 steps of ``dt``; 2 ms at
 physical mode's 500 Hz), the rotor speeds reaching the plant through the
-scenario's actuator (physical mode: 20 ms motor lag) with the ``clamp``
-allocation (the inverse mixer returns the commanded speeds).  Every vehicle
+scenario's actuator (physical mode: 20 ms motor lag).  Every vehicle
 keeps its own episode clock: the kernel runs from plant step 0 each call and
 the disturbance's time window is shifted by the vehicle's episode time, so a
 step wind hits each vehicle at its own episode's t0..t1.
@@ -27,8 +39,11 @@ Observation (12, float32): the thesis-order observation (3.34)
 ``[phi, dphi, theta, dtheta, psi, dpsi, z, dz, x, dx, y, dy]`` of the true
 state, plus (``sensor_noise=True``) Gaussian noise of the scenario's
 ``[sensor] noise`` stds (angle, rate, position, velocity) drawn from the
-environment's seeded generator.  Action (4, float32) in [-1, 1]: rotor
-speeds ``w_i = (a_i + 1) / 2 w_max``.  Reward, termination, truncation: see
+environment's seeded generator.  Action (4, float32) in [-1, 1]:
+rotor_speeds: ``w_i = (a_i + 1) / 2 w_max``; thrust_rates: ``T = (a_0 + 1) / 2
+T_max`` with T_max = 4 b w_max^2 (the mixer's thrust row times w_max^2) and
+``(p, q, r)_d = (a_1, a_2, a_3) rate_max`` (option ``rate_max``, default 3
+rad/s per axis, allowed (0, 20] rad/s).  Reward, termination, truncation: see
 ``docs/gym.md``.
 
 Gymnasium: Towers et al. (2024), "Gymnasium: a standard interface for
@@ -49,13 +64,14 @@ from gymnasium.vector.utils import batch_space
 
 from .control.base import N_OUT
 from .control.openloop import C_W, PARAMS as OPENLOOP_PARAMS
+from .control.rates import C_CMD, C_K, K_RATE, PARAMS as RATES_PARAMS, RatesParams
 from .control.registry import KERNEL_INDEX, control_step, get
 from .disturbance import D_T0, D_T1
-from .errors import QuadsmcError
+from .errors import QuadsmcError, one_line
 from .estimators import ESTIMATOR_INDEX, ESTIMATORS
 from .jit import JIT_OPTIONS
 from .model.dynamics import observe_into
-from .params import A_B, A_G, A_M, A_WMAX, N_AIRFRAME
+from .params import A_B, A_G, A_M, A_MIX, A_WMAX, N_AIRFRAME
 from .reference import REF_PSI, REF_X, REF_Y, REF_Z, Reference, Sinusoid, ref_eval
 from .sim.actuator import ACT_ROTORS, ALLOC_CLAMP, H_OUT, command_actuator
 from .sim.kernel import simulate_batch
@@ -65,6 +81,11 @@ from .sim.wind import STATE as WIND_STATE, WIND_GUST, WIND_STEP, WP_MODEL
 from .state import DZ, MODEL_REDUCED, NE_X, NE_Y, NE_Z, PHI, PSI, THETA, W1, X, Y, Z
 
 TASKS = ("hover", "track")
+#: action modes: rotor speeds (the open loop), collective thrust and body rates
+ACTIONS = ("rotor_speeds", "thrust_rates")
+ACT_SPEEDS, ACT_RATES = 0, 1
+RATE_MAX = 3.0           # default body-rate limit of thrust_rates [rad/s]
+RATE_MAX_LIMIT = 20.0    # the largest allowed [rad/s]
 OBS_SIZE = 12
 OBS_BOUND = 1e6        # observations are clipped to +-OBS_BOUND (a diverged state: 0)
 
@@ -82,17 +103,23 @@ def _observe_all(model, x, R, t, obs, ref):
 
 
 @numba.njit(cache=True, **JIT_OPTIONS)
-def _before_step(action, w_max, C, D, D0, t):
-    """Actions (clipped to [-1, 1]) -> rotor speeds in the open loop's rows;
-    each vehicle's disturbance window shifted to its episode clock.  Returns
-    the clipped actions (float64)."""
+def _before_step(action, mode, col, top, C, D, D0, t):
+    """Actions (clipped to [-1, 1]) -> the commands in the controller's rows
+    from column ``col``: rotor speeds (a + 1) / 2 w_max (``mode`` ACT_SPEEDS),
+    or thrust (a_0 + 1) / 2 T_max and body rates a_j rate_max (ACT_RATES), with
+    ``top[i]`` = (w_max x 4) or (T_max, rate_max x 3); each vehicle's
+    disturbance window shifted to its episode clock.  Returns the clipped
+    actions (float64)."""
     n = C.shape[0]
     a = np.empty((n, 4))
     for i in range(n):
         for k in range(4):
             v = min(max(float(action[i, k]), -1.0), 1.0)
             a[i, k] = v
-            C[i, C_W + k] = 0.5 * (v + 1.0) * w_max[i]
+            if mode == ACT_SPEEDS or k == 0:
+                C[i, col + k] = 0.5 * (v + 1.0) * top[i, k]
+            else:
+                C[i, col + k] = v * top[i, k]
         D[i, D_T0] = D0[i, D_T0] - t[i]
         D[i, D_T1] = D0[i, D_T1] - t[i]
     return a
@@ -117,7 +144,7 @@ def _after_step(model, x, R, t, status, steps, max_steps, a, a_hover, wts, max_d
         ea = abs(o[PHI]) + abs(o[THETA]) + abs(dpsi)
         eff = 0.0
         for k in range(4):
-            eff += (a[i, k] - a_hover[i]) ** 2
+            eff += (a[i, k] - a_hover[i, k]) ** 2
         if hover:
             ground = o[Z] <= 0.0 and o[DZ] <= 0.0
         else:
@@ -162,13 +189,23 @@ class Fleet:
         Terminate when the position error exceeds it [m].
     weights : dict
         Reward weights ``pos``, ``att``, ``effort``, ``alive``, ``crash``.
+    action : {"rotor_speeds", "thrust_rates"}
+        What the action commands: the four rotor speeds, or collective thrust
+        and body rates (through the body-rate loop ``control/rates.py``).
+    rate_max : float or (float, float, float)
+        thrust_rates: the body rates of actions +-1, per axis (p, q, r) or one
+        number for all [rad/s], in (0, 20].
+    k_rate : float or (float, float, float)
+        thrust_rates: the rate loop's gains (p, q, r) [1/s] (> 0; default
+        ``control.rates.K_RATE``, 20 1/s).
     """
 
     WEIGHTS = {"pos": 1.0, "att": 0.1, "effort": 0.01, "alive": 0.0, "crash": 10.0}
 
     def __init__(self, n: int, scenario: str = "physical-nominal", sets=(), task: str = "hover",
                  episode_s: float = 5.0, target=(0.0, 0.0, 1.0), init_noise: float = 0.1,
-                 sensor_noise: bool = False, max_distance: float = 5.0, weights=None):
+                 sensor_noise: bool = False, max_distance: float = 5.0, weights=None,
+                 action: str = "rotor_speeds", rate_max=RATE_MAX, k_rate=K_RATE):
         from .scenarios import load
         from .scenarios.build import build_batch
         if int(n) < 1:
@@ -179,6 +216,23 @@ class Fleet:
             raise QuadsmcError(f"gym: episode_s = {episode_s}: must be > 0 [s]")
         if not init_noise >= 0:
             raise QuadsmcError(f"gym: init_noise = {init_noise}: must be >= 0 [m]")
+        if action not in ACTIONS:
+            raise QuadsmcError(f"gym: action = {action!r}: allowed {', '.join(ACTIONS)}")
+        try:
+            rmax = np.broadcast_to(np.asarray(rate_max, dtype=np.float64), (3,)).copy()
+        except (TypeError, ValueError):
+            rmax = None
+        if rmax is None or not np.all((rmax > 0) & (rmax <= RATE_MAX_LIMIT)):
+            raise QuadsmcError(f"gym: rate_max = {rate_max!r}: must be one number or three "
+                               f"(p, q, r), each in (0, {RATE_MAX_LIMIT:g}] [rad/s]")
+        kr = (k_rate,) * 3 if np.ndim(k_rate) == 0 else tuple(k_rate)
+        try:
+            rates_params = RatesParams(k_rate=kr)
+        except ValueError as err:
+            raise QuadsmcError(one_line(err, "gym")) from None
+        self.action = action
+        self.mode = ACT_SPEEDS if action == "rotor_speeds" else ACT_RATES
+        self.rate_max = rmax
         self.n, self.task, self.episode_s = int(n), task, float(episode_s)
         self.init_noise, self.max_distance = float(init_noise), float(max_distance)
         self.weights = {**self.WEIGHTS, **(weights or {})}
@@ -205,7 +259,9 @@ class Fleet:
         self.P, self.S, self.D0 = b.P, b.S, b.D
         self.D = b.D.copy()
         self.cfg = b.cfg.copy()
-        self.cfg[:, CFG_ALLOC] = ALLOC_CLAMP     # commanded speeds pass through unchanged
+        if self.mode == ACT_SPEEDS:
+            self.cfg[:, CFG_ALLOC] = ALLOC_CLAMP     # commanded speeds pass through unchanged
+        # (thrust_rates: the scenario's allocation turns the rate loop's U into speeds)
         self.env = b.env
         self.noise = np.asarray(sc.sensor.noise, dtype=np.float64) if sensor_noise else None
         if task == "hover":
@@ -218,14 +274,30 @@ class Fleet:
         self.x_init = b.x0.copy()
         self.w_max = self.P[:, A_WMAX].copy()
         self.w_hover = np.sqrt(self.P[:, A_M] * self.P[:, A_G] / (4.0 * self.P[:, A_B]))
-        self.a_hover = 2.0 * self.w_hover / self.w_max - 1.0
+        # most thrust the rotors give: the mixer's thrust row at w_max (4 b w_max^2)
+        self.t_max = self.P[:, A_MIX:A_MIX + 4].sum(axis=1) * self.w_max ** 2
+        self.t_hover = self.P[:, A_M] * self.P[:, A_G]
         self._wts = np.array([self.weights[k] for k in ("alive", "pos", "att", "effort",
                                                          "crash")])
-        spec = get("openloop")
-        self.kind, self.est = KERNEL_INDEX["openloop"], ESTIMATOR_INDEX["none"]
+        self.est = ESTIMATOR_INDEX["none"]
         est = ESTIMATORS["none"]
-        self.C = np.zeros((self.n, OPENLOOP_PARAMS.size))
-        self.C[:, :N_AIRFRAME] = self.P           # the open loop mixes with the true airframe
+        if self.mode == ACT_SPEEDS:
+            self.a_hover = 2.0 * self.w_hover / self.w_max - 1.0
+            self._a_hover4 = np.repeat(self.a_hover[:, None], 4, axis=1)
+            spec, self._col = get("openloop"), C_W
+            self._top = np.repeat(self.w_max[:, None], 4, axis=1)
+            self.C = np.zeros((self.n, OPENLOOP_PARAMS.size))
+        else:
+            self.a_hover = 2.0 * self.t_hover / self.t_max - 1.0
+            self._a_hover4 = np.zeros((self.n, 4))
+            self._a_hover4[:, 0] = self.a_hover
+            spec, self._col = get("rates"), C_CMD
+            self._top = np.column_stack([self.t_max, np.tile(self.rate_max, (self.n, 1))])
+            self.C = np.zeros((self.n, RATES_PARAMS.size))
+            self.C[:, C_K:C_K + 3] = rates_params.k_rate
+        self.kind = KERNEL_INDEX[spec.name]
+        # the open loop mixes, the rate loop feeds forward, with the true airframe
+        self.C[:, :N_AIRFRAME] = self.P
         self.x = np.zeros_like(b.x0)
         self.cs = np.zeros((self.n, spec.state.size))
         self.ss = np.zeros((self.n, SENSOR_STATE.size))
@@ -302,9 +374,34 @@ class Fleet:
         self.sat[idx] = False
 
     def speeds(self, action) -> np.ndarray:
-        """Rotor speeds [rad/s] of normalised actions (clipped to [-1, 1])."""
+        """Rotor speeds [rad/s] of normalised actions (clipped to [-1, 1];
+        rotor_speeds mode)."""
+        if self.mode != ACT_SPEEDS:
+            raise QuadsmcError("gym: speeds() is for action = 'rotor_speeds'; this env's "
+                               "action is 'thrust_rates' (see command())")
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(self.n, 4), -1.0, 1.0)
         return 0.5 * (a + 1.0) * self.w_max[:, None]
+
+    def command(self, action) -> np.ndarray:
+        """What normalised actions (clipped to [-1, 1]) command, shape (n, 4):
+        rotor speeds [rad/s], or (T [N], p, q, r [rad/s])."""
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(self.n, 4), -1.0, 1.0)
+        if self.mode == ACT_SPEEDS:
+            return 0.5 * (a + 1.0) * self._top
+        return np.column_stack([0.5 * (a[:, 0] + 1.0) * self._top[:, 0],
+                                a[:, 1:] * self._top[:, 1:]])
+
+    def action_of(self, command) -> np.ndarray:
+        """The normalised action (float32, unclipped) of a command (n, 4) in
+        the units of :meth:`command`."""
+        c = np.asarray(command, dtype=np.float64).reshape(self.n, 4)
+        a = np.empty_like(c)
+        if self.mode == ACT_SPEEDS:
+            a[:] = 2.0 * c / self._top - 1.0
+        else:
+            a[:, 0] = 2.0 * c[:, 0] / self._top[:, 0] - 1.0
+            a[:, 1:] = c[:, 1:] / self._top[:, 1:]
+        return a.astype(np.float32)
 
     def step(self, action, rng):
         """Advance every vehicle one control period; (obs, reward, terminated,
@@ -313,7 +410,8 @@ class Fleet:
         act = np.asarray(action)
         if act.dtype not in (np.float32, np.float64):
             act = act.astype(np.float64)
-        a = _before_step(act.reshape(self.n, 4), self.w_max, self.C, self.D, self.D0, self.t)
+        a = _before_step(act.reshape(self.n, 4), self.mode, self._col, self._top, self.C,
+                         self.D, self.D0, self.t)
         self._call()
         self.t += self.dt_step
         self.steps += 1
@@ -322,7 +420,7 @@ class Fleet:
         e_pos, reward = np.empty(n), np.empty(n)
         term, trunc = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
         _after_step(self.model, self.x, self.R, self.t, self.status, self.steps, self.max_steps,
-                    a, self.a_hover, self._wts, self.max_distance, self.task == "hover",
+                    a, self._a_hover4, self._wts, self.max_distance, self.task == "hover",
                     self.obs, self.ref, obs32, e_pos, reward, term, trunc)
         if self.noise is not None and self.noise.any():
             obs32 = self._noisy(rng)
@@ -410,6 +508,9 @@ class ExpertPolicy:
         from .scenarios import load
         self.env = env
         self.fleet = f = env.unwrapped.fleet
+        if f.mode != ACT_SPEEDS:
+            raise QuadsmcError("expert_policy: the expert gives rotor speeds; this env's action "
+                               "is 'thrust_rates' (make it with action='rotor_speeds')")
         sc = load(f.scenario, sets=[*f.sets, f'controller.name="{controller}"'])
         self.spec = get(controller)
         self.kind = KERNEL_INDEX[controller]
