@@ -45,6 +45,10 @@ Entries (each ``{"vehicle_steps_per_s": ..., ...}``; a vehicle-step is one
     2 plant steps.  ``vehicle_steps_per_s`` counts plant steps (as above),
     ``env_steps_per_s`` env steps; measured with 1 and 2 numba threads (the
     best is the entry's number: on a loaded machine one thread can win).
+``gym_vector_rates``
+    the same with ``action="thrust_rates"``: collective thrust and body
+    rates, the body-rate loop (``control/rates.py``) and the airmode
+    allocation running in the kernel at every control update.
 
 Also ``jit_compile_s`` (the first kernel call in a fresh process with an
 empty numba cache) and ``warm_run_s`` (wall time of ``quadsmc run
@@ -395,17 +399,20 @@ def measure_c_reference(cfg: Config, say=_say) -> dict:
     return e
 
 
-def measure_gym_vector(cfg: Config, say=_say) -> dict:
-    """The vector env's throughput with a random policy (actions drawn beforehand)."""
+def measure_gym_vector(cfg: Config, say=_say, action: str = "rotor_speeds") -> dict:
+    """The vector env's throughput with a random policy (actions drawn
+    beforehand), in action mode ``action``."""
     import gymnasium
     import numba
     import quadsmc.gym  # noqa: F401  (registers the ids)
     v = gymnasium.make_vec("quadsmc/Hover-v0", num_envs=cfg.gym_n,
-                           vectorization_mode="vector_entry_point", episode_s=1e6)
+                           vectorization_mode="vector_entry_point", episode_s=1e6,
+                           action=action)
     v.reset(seed=0)
     rng = np.random.default_rng(0)
     acts = rng.uniform(-1, 1, size=(8, cfg.gym_n, 4)).astype(np.float32)
-    say(f"gym vector env: {cfg.gym_n} vehicles, {cfg.gym_steps} steps (random actions) ...")
+    say(f"gym vector env ({action}): {cfg.gym_n} vehicles, {cfg.gym_steps} steps "
+        f"(random actions) ...")
     v.step(acts[0])                   # compiles or loads the kernel
     f = v.unwrapped.fleet
     threads0 = numba.get_num_threads()
@@ -426,11 +433,11 @@ def measure_gym_vector(cfg: Config, say=_say) -> dict:
     wall = per[best_nt]
     steps = cfg.gym_n * cfg.gym_steps * f.ctrl_every
     e = _entry(steps, cfg.gym_n, f.dt, wall,
-               f"quadsmc.gym QuadVectorEnv (quadsmc/Hover-v0), {cfg.gym_n} vehicles, "
-               f"{cfg.gym_steps} env steps of {f.ctrl_every} plant steps, random actions, "
-               f"numba threads {best_nt}",
+               f"quadsmc.gym QuadVectorEnv (quadsmc/Hover-v0, action={action}), "
+               f"{cfg.gym_n} vehicles, {cfg.gym_steps} env steps of {f.ctrl_every} plant "
+               f"steps, random actions, numba threads {best_nt}",
                env_steps_per_s=cfg.gym_n * cfg.gym_steps / wall, plant_steps_per_env_step=
-               f.ctrl_every, numba_threads=best_nt,
+               f.ctrl_every, numba_threads=best_nt, action=action,
                vehicle_steps_per_s_by_threads={str(k): steps / w for k, w in per.items()})
     say(f"  {e['vehicle_steps_per_s']:.4g} plant vehicle-steps/s, {e['env_steps_per_s']:.4g} "
         f"env vehicle-steps/s")
@@ -630,6 +637,7 @@ def run(out: Path, cfg: Config = Config(), progress=_say) -> dict:
     res["rotorpy_versions"] = peer.get("versions", {})
     res["c_reference"] = measure_c_reference(cfg, say)
     res["gym_vector"] = measure_gym_vector(cfg, say)
+    res["gym_vector_rates"] = measure_gym_vector(cfg, say, action="thrust_rates")
     if cfg.subprocess_timings:
         with tempfile.TemporaryDirectory(prefix="quadsmc-bench-") as tmp:
             res.update(measure_subprocesses(cfg, Path(tmp), say))
@@ -722,12 +730,13 @@ def tables(res: dict) -> list:
     if rbb:
         notes.append(f"rotorpy_batch best batch size {res['rotorpy_batch'].get('best_batch_size')}: "
                      f"quadsmc_batch / rotorpy_batch_best = {rbb:.3g}")
-    gv = res.get("gym_vector") or {}
-    if gv.get("vehicle_steps_per_s"):
-        notes.append(f"gym_vector ({gv['vehicles']} vehicles, Hover-v0, random actions): "
-                     f"{gv['env_steps_per_s']:,.0f} env vehicle-steps/s = "
-                     f"{gv['vehicle_steps_per_s']:,.0f} plant vehicle-steps/s "
-                     f"(numba threads {gv['numba_threads']})")
+    for key, what in (("gym_vector", "rotor speeds"), ("gym_vector_rates", "thrust and rates")):
+        gv = res.get(key) or {}
+        if gv.get("vehicle_steps_per_s"):
+            notes.append(f"{key} ({gv['vehicles']} vehicles, Hover-v0, {what}, random "
+                         f"actions): {gv['env_steps_per_s']:,.0f} env vehicle-steps/s = "
+                         f"{gv['vehicle_steps_per_s']:,.0f} plant vehicle-steps/s "
+                         f"(numba threads {gv['numba_threads']})")
     la = res["machine"].get("loadavg_before"), res["machine"].get("loadavg_after")
     notes.append(f"machine: {res['machine']['cpu']}, {res['machine']['cores']} cores, numba "
                  f"threads {res['machine']['numba_threads']}, load average before/after "

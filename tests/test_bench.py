@@ -82,10 +82,12 @@ def test_bench_quick(tmp_path):
         assert _positive(data["ratios"]["quadsmc_single_to_c_reference"])
     else:
         assert c["vehicle_steps_per_s"] is None and "compiler" in c["skipped"]
-    g = data["gym_vector"]
-    assert _positive(g["vehicle_steps_per_s"]) and g["vehicles"] == 8
-    assert g["vehicle_steps_per_s"] == pytest.approx(g["env_steps_per_s"]
-                                                     * g["plant_steps_per_env_step"])
+    for key, action in (("gym_vector", "rotor_speeds"), ("gym_vector_rates", "thrust_rates")):
+        g = data[key]
+        assert _positive(g["vehicle_steps_per_s"]) and g["vehicles"] == 8
+        assert g["action"] == action
+        assert g["vehicle_steps_per_s"] == pytest.approx(g["env_steps_per_s"]
+                                                         * g["plant_steps_per_env_step"])
     assert _positive(data["jit_compile_s"]) and _positive(data["warm_run_s"])
     assert data["jit_compile"]["cache_files_written"] > 0
     assert set(KEYS) <= set(data["ratios"])
