@@ -93,11 +93,14 @@ def test_c3_no_faster_than_the_climb_bound(rows):
 
 
 def test_no_rotor_pinned_over_5_percent_of_a_nominal_flight(rows):
+    """A rotor's command clamped at 0 or w_max (the actuator's ``saturated``
+    flag), or its speed within 0.1 % of w_max, on at most 5 % of the samples
+    of the nominal and wind flights (the mass flights: docs/claims-config.md)."""
     w_max = airframe("thesis-table-5.1").w_max
     for scen in ("claims-nominal", "claims-wind"):
         for r in rows[1][scen]["physical"]:
             w = r.data[["w1", "w2", "w3", "w4"]].to_numpy()
-            pinned = ((w <= 1e-6) | (w >= w_max * (1 - 1e-6))).any(axis=1)
+            pinned = (w >= w_max * (1 - 1e-3)).any(axis=1) | (r.data["saturated"] != 0)
             assert pinned.mean() <= 0.05, (scen, r.case, pinned.mean())
 
 

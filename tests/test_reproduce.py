@@ -24,7 +24,8 @@ def test_reproduce_quick_writes_figures_and_claims(tmp_path):
     data = json.loads((out / "claims.json").read_text())
     assert data["quick"] is True
     assert data["tuning"] is None            # the GA finding on C2 runs in full runs only
-    assert data["modes"] == ["ideal", "physical", "physical-asmc", "ideal-literal"]
+    assert data["modes"] == ["ideal", "physical", "physical-asmc", "physical-claims",
+                             "ideal-literal"]
     assert [c["id"] for c in data["claims"]] == CLAIM_IDS
     for c in data["claims"]:
         assert c["claim"] and c["figure"] in FIGURE_IDS

@@ -276,8 +276,10 @@ GAIN_PRESETS["dob-asmc"] = {
 # found")
 GAIN_PRESETS["claims"] = {
     **GAIN_PRESETS["dob-asmc"],
-    "lam": {**GAIN_PRESETS["dob-asmc"]["lam"], "z": 4.0},
-    "kp": {**GAIN_PRESETS["dob-asmc"]["kp"], "z": 6.0},
+    "lam": {"phi": 24.0, "theta": 24.0, "psi": 6.7009, "z": 3.5085, "x": 1.9162, "y": 1.9162},
+    "kp": {"phi": 9.1277, "theta": 9.1277, "psi": 35.4828, "z": 7.4159, "x": 8.2427,
+           "y": 8.2427},
+    "ki": {**GAIN_PRESETS["dob-asmc"]["ki"], "x": 4.0752, "y": 4.0752},
 }
 
 

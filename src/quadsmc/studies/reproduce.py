@@ -58,7 +58,7 @@ MODE_NOTES = {
          "physical-nominal, -wind, -mass (0.1-7 kg), and classical SMC retuned to fly "
          "(physical-smc-*) for C9-C11",
     CLAIMS_CFG: "the claims configuration asmc-claims (docs/claims-config.md: dob-asmc with "
-                "the gains and options \"claims\", observer wn = 40 rad/s) in physical mode, "
+                "the gains and options \"claims\", observer wn = 30.8 rad/s) in physical mode, "
                 "one gain set: scenarios claims-nominal, -wind, -mass (0.1-7 kg); C9-C11 "
                 "against the same retuned classical SMC (physical-smc-*)",
     "ideal-literal": "ideal mode with Appendix B's literal outer loop "

@@ -35,12 +35,12 @@ DOB_ASMC = _spec("dob-asmc",
                   "options": "physical"},
                  info=INFO_DHAT, estimator="dob")
 #: the observer rate of the claims configuration [rad/s] (docs/claims-config.md)
-CLAIMS_DOB_WN = 40.0
+CLAIMS_DOB_WN = 30.7628
 ASMC_CLAIMS = _spec("asmc-claims",
                     "the claims configuration: dob-asmc with per-channel prefilters, a "
-                    "stiffer z surface and a 40 rad/s observer (docs/claims-config.md)",
+                    "stiffer z surface and a 31 rad/s observer (docs/claims-config.md)",
                     ClaimsASMC, ("lam", "kp", "ki", "beta"),
-                    {"gains": "claims", "options": "claims", "estimator": "dob, wn = 40"},
+                    {"gains": "claims", "options": "claims", "estimator": "dob, wn = 30.8"},
                     info=INFO_DHAT, estimator="dob",
                     estimator_defaults={"wn": CLAIMS_DOB_WN})
 

@@ -79,7 +79,9 @@ OPTION_PRESETS: dict[str, dict[str, Any]] = {
 # gains "claims": the physical options with per-channel prefilter rates
 OPTION_PRESETS["claims"] = {
     **OPTION_PRESETS["physical"],
-    "prefilter": {"xy": 5.5, "z": 6.0, "psi": 12.0},
+    "prefilter": {"xy": 5.5363, "z": 4.5, "psi": 10.5945},
+    "mass_scaling": {"floor": 0.2036, "knee": 0.9, "xy": True},
+    "torque_cap": 1.0, "filter_wn": 41.3336,
 }
 _OFFABLE = ("options", "liftoff", "mass", "mass_scaling", "antiwindup", "torque_cap", "prefilter")
 
@@ -273,7 +275,7 @@ class DobASMC(PhysicalASMC):
 
 class ClaimsASMC(DobASMC):
     """The claims configuration (docs/claims-config.md): dob-asmc with the gains
-    and options "claims" and the observer at 40 rad/s, one gain set for the
+    and options "claims" and the observer at 30.8 rad/s, one gain set for the
     nominal, wind and mass scenarios."""
 
     name: Literal["asmc-claims"] = "asmc-claims"
