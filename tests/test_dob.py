@@ -99,8 +99,16 @@ def test_bandwidth_limit_is_a_one_line_error():
 # --- wiring -----------------------------------------------------------------------------
 
 def test_the_controller_names_its_default_estimator():
-    assert CONTROLLERS["dob-asmc"].estimator == "dob"
-    assert all(s.estimator == "none" for n, s in CONTROLLERS.items() if n != "dob-asmc")
+    with_dob = ("dob-asmc", "asmc-claims")
+    assert all(CONTROLLERS[n].estimator == "dob" for n in with_dob)
+    assert all(s.estimator == "none" for n, s in CONTROLLERS.items() if n not in with_dob)
+    # a controller's estimator defaults apply without a table; a table replaces them
+    from quadsmc.control.smc import CLAIMS_DOB_WN
+    claims = load("claims-nominal")
+    assert claims.estimator is None
+    assert list(claims.estimator_params().wn_vector()) == [CLAIMS_DOB_WN] * 4
+    assert list(load("claims-nominal", sets=["estimator.name=\"dob\""]).estimator_params()
+                .wn_vector()) == [20.0] * 4
     b = build_batch(load("physical-nominal"))
     assert b.estimator == "none" and b.E.shape == (1, 0) and b.es0.shape == (1, 0)
     sc = load("physical-nominal", sets=['controller.name="dob-asmc"'])
