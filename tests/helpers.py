@@ -32,3 +32,19 @@ def one_line_error(p, *words: str) -> str:
     for w in words:
         assert w in lines[0], (w, lines[0])
     return lines[0]
+
+
+def random_obs(rng, angle=0.3, yaw=1.0, rate=1.0, pos=0.5, z=2.0, vel=0.5):
+    """A random admissible thesis-order observation (3.34): roll and pitch in
+    +-angle, yaw in +-yaw, attitude rates in +-rate, x, y in +-pos, z in
+    [0, z], velocities in +-vel (drawn in that order)."""
+    import numpy as np
+    from quadsmc.state import DPHI, DPSI, DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z
+    obs = np.zeros(12)
+    obs[[PHI, THETA]] = rng.uniform(-angle, angle, 2)
+    obs[PSI] = rng.uniform(-yaw, yaw)
+    obs[[DPHI, DTHETA, DPSI]] = rng.uniform(-rate, rate, 3)
+    obs[[X, Y]] = rng.uniform(-pos, pos, 2)
+    obs[Z] = rng.uniform(0.0, z)
+    obs[[DX, DY, DZ]] = rng.uniform(-vel, vel, 3)
+    return obs

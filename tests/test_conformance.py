@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from helpers import random_obs
 from quadsmc.columns import trajectory_columns
 from quadsmc.control import CONTROLLERS, Controller
 from quadsmc.control.base import N_OUT
@@ -15,7 +16,6 @@ from quadsmc.scenarios.build import build_batch
 from quadsmc.scenarios.schema import validate
 from quadsmc.sim.layout import COMMON_COLUMNS
 from quadsmc.sim.runner import run_batch_full
-from quadsmc.state import DPHI, DPSI, DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z
 
 SPECS = list(CONTROLLERS.values())
 IDS = [s.name for s in SPECS]
@@ -109,13 +109,7 @@ def test_outputs_finite_on_random_admissible_states(spec):
     ctrl = Controller({"name": spec.name}, airframe(), Reference(), 2e-3)
     state = ctrl.init()
     for k in range(200):
-        obs = np.zeros(12)
-        obs[[PHI, THETA]] = rng.uniform(-0.6, 0.6, 2)
-        obs[PSI] = rng.uniform(-3.0, 3.0)
-        obs[[DPHI, DTHETA, DPSI]] = rng.uniform(-3, 3, 3)
-        obs[[X, Y]] = rng.uniform(-2, 2, 2)
-        obs[Z] = rng.uniform(0.0, 3.0)
-        obs[[DX, DY, DZ]] = rng.uniform(-2, 2, 3)
+        obs = random_obs(rng, angle=0.6, yaw=3.0, rate=3.0, pos=2.0, z=3.0, vel=2.0)
         u, state, info = ctrl.step(k * 2e-3, obs, state, Omega=rng.uniform(-50, 50),
                                    sat=bool(rng.integers(2)))
         assert np.all(np.isfinite(u)) and np.all(np.isfinite(info)), k

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from helpers import random_obs
 from quadsmc.control import Controller
 from quadsmc.control.smc import layout as L
 from quadsmc.control.smc.layout import S_FILT, S_GAMMA, S_MHAT, S_STARTED, STATE
@@ -37,15 +38,6 @@ def attitude_ref(info):
     return info[0], info[2 + L.I_DPHI_REF], info[1], info[2 + L.I_DTHETA_REF]
 
 
-def random_obs(rng):
-    obs = np.zeros(12)
-    obs[[PHI, THETA]] = rng.uniform(-0.3, 0.3, 2)
-    obs[PSI] = rng.uniform(-1, 1)
-    obs[[DPHI, DTHETA, DPSI]] = rng.uniform(-1, 1, 3)
-    obs[[X, Y]] = rng.uniform(-0.5, 0.5, 2)
-    obs[Z] = rng.uniform(0.0, 2.0)
-    obs[[DX, DY, DZ]] = rng.uniform(-0.5, 0.5, 3)
-    return obs
 
 
 # ------------------------------------------------------------------ explicit state

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from helpers import random_obs as _random_obs
 from quadsmc.control import Controller
 from quadsmc.control.outer_loop import appendix_b_references
 from quadsmc.control.smc import ASMC, SMC
@@ -37,14 +38,7 @@ def make(outer="literal", **over):
 
 
 def random_obs(rng):
-    obs = np.zeros(12)
-    obs[[PHI, THETA]] = rng.uniform(-0.4, 0.4, 2)
-    obs[PSI] = rng.uniform(-1, 1)
-    obs[[DPHI, DTHETA, DPSI]] = rng.uniform(-1, 1, 3)
-    obs[[X, Y]] = rng.uniform(-1, 1, 2)
-    obs[Z] = rng.uniform(0.0, 2.0)
-    obs[[DX, DY, DZ]] = rng.uniform(-1, 1, 3)
-    return obs
+    return _random_obs(rng, angle=0.4, pos=1.0, vel=1.0)
 
 
 def appendix_b(t, obs, ohm):
