@@ -4,11 +4,10 @@ as ``quadsmc reproduce`` (studies/claims.py, through reproduce.claim_view).
 
 Each test asserts a claim's figure at its band (the claim's own threshold);
 the margin the measured figure leaves is stated beside each one in
-docs/claims-config.md.  C3 and C7 do not hold for this configuration: for C3
-the test checks the measured settling time against the physical lower bound
-of a climb on this airframe (quadsmc.model.limits), the figure that shows why.
+docs/claims-config.md.  C3 does not hold for this configuration: the test
+checks the measured settling time against the physical lower bound of a climb
+on this airframe (quadsmc.model.limits), the figure that shows why.
 """
-
 from __future__ import annotations
 
 import math
@@ -75,6 +74,18 @@ def test_c5_thrust_peak_then_hover(rows):
 
 def test_c6_wind_recovery_within_half_a_second(rows):
     assert max(_n(rows, "C6")["recovery_s"].values()) <= 0.5
+
+
+def test_c7_yaw_settles_within_half_a_second_and_stays_quiet(rows):
+    n = _n(rows, "C7")
+    assert n["psi_settling_s"] <= 0.5
+    assert max(n["max_abs_epsi_away_from_steps_rad"].values()) <= 0.01
+
+
+def test_c8_every_mass_within_5cm_after_3s(rows):
+    n = _n(rows, "C8")
+    assert not n["failed"] and len(n["max_abs_pos_error_after_3s_m"]) == 8
+    assert max(n["max_abs_pos_error_after_3s_m"].values()) <= 0.05
 
 
 @pytest.mark.parametrize("cid", ["C9", "C10", "C11", "C12"])

@@ -103,10 +103,11 @@ def test_the_controller_names_its_default_estimator():
     assert all(CONTROLLERS[n].estimator == "dob" for n in with_dob)
     assert all(s.estimator == "none" for n, s in CONTROLLERS.items() if n not in with_dob)
     # a controller's estimator defaults apply without a table; a table replaces them
-    from quadsmc.control.smc import CLAIMS_DOB_WN
+    from quadsmc.control.smc import CLAIMS_DOB
     claims = load("claims-nominal")
     assert claims.estimator is None
-    assert list(claims.estimator_params().wn_vector()) == [CLAIMS_DOB_WN] * 4
+    assert claims.estimator_params().wn == CLAIMS_DOB["wn"]
+    assert claims.estimator_params().reaction is True
     assert list(load("claims-nominal", sets=["estimator.name=\"dob\""]).estimator_params()
                 .wn_vector()) == [20.0] * 4
     b = build_batch(load("physical-nominal"))
@@ -217,3 +218,18 @@ def test_wind_recovery_beats_the_physical_asmc():
         a, b = worst["asmc-physical", case], worst["dob-asmc", case]
         assert all(b[i] < 0.5 * a[i] for i in range(3)), (case, a, b)
         assert b[3] < 2.0 and a[3] > 3.0, (case, a, b)
+
+
+def test_reaction_torque_in_the_yaw_model_leaves_the_observer_little_to_explain():
+    """With ``reaction = true`` the observer's nominal yaw model has the rotors'
+    spin-up reaction torque Im dOmega/dt (model/aero.py) of its lagged speeds:
+    in a disturbance-free flight whose yaw follows sin t from the ground (the
+    physical plant has that torque), the yaw estimate it must explain falls
+    to a fraction of the estimate without the term."""
+    def peak(reaction):
+        sc = load("claims-nominal", sets=["duration=1.0", 'estimator.name="dob"',
+                                          f"estimator.reaction={str(reaction).lower()}"])
+        d = simulate(sc)[0].data
+        return float(np.abs(d["dhat_psi"].to_numpy()).max())
+    with_term, without = peak(True), peak(False)
+    assert with_term < 0.3 * without, (with_term, without)

@@ -276,10 +276,10 @@ GAIN_PRESETS["dob-asmc"] = {
 # found")
 GAIN_PRESETS["claims"] = {
     **GAIN_PRESETS["dob-asmc"],
-    "lam": {"phi": 24.0, "theta": 24.0, "psi": 6.7009, "z": 3.5085, "x": 1.9162, "y": 1.9162},
-    "kp": {"phi": 9.1277, "theta": 9.1277, "psi": 35.4828, "z": 7.4159, "x": 8.2427,
-           "y": 8.2427},
-    "ki": {**GAIN_PRESETS["dob-asmc"]["ki"], "x": 4.0752, "y": 4.0752},
+    "lam": {"phi": 22.8605, "theta": 22.8605, "psi": 4.2274, "z": 3.235, "x": 1.5766,
+            "y": 1.5766},
+    "kp": {"phi": 7.0, "theta": 7.0, "psi": 80.0, "z": 6.7128, "x": 8.2427, "y": 8.2427},
+    "ki": {**GAIN_PRESETS["dob-asmc"]["ki"], "x": 3.5543, "y": 3.5543},
 }
 
 

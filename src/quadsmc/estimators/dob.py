@@ -90,9 +90,10 @@ PARAMS = Layout(
     ("liftoff", 1),                # z estimate held until this height above the start [m]
     ("mass_slot", 1),              # slot of out_prev holding the controller's mass (-1: none)
     ("body", 1),                   # 1: rotation model in body rates (Newton-Euler plant)
+    ("react", 1),                  # 1: the rotors' reaction torque in the yaw model
 )
-E_WN, E_TAU, E_ROTORS, E_ALLOC, E_LIFT, E_MASS_SLOT, E_BODY = PARAMS.starts(
-    "wn", "tau", "rotors", "alloc", "liftoff", "mass_slot", "body")
+E_WN, E_TAU, E_ROTORS, E_ALLOC, E_LIFT, E_MASS_SLOT, E_BODY, E_REACT = PARAMS.starts(
+    "wn", "tau", "rotors", "alloc", "liftoff", "mass_slot", "body", "react")
 
 STATE = Layout(
     ("dhat", DOB_CHANNELS),                          # the estimate
@@ -130,6 +131,9 @@ class DOBParams(BaseModel):
         None, ge=0, allow_inf_nan=False,
         description="z estimate held at 0 until the measured height exceeds the start by "
                     f"this [m]; default {LIFTOFF_DEFAULT:g} with ground contact, 0 without")
+    reaction: bool = Field(
+        False, description="the rotors' spin-up reaction torque Im dOmega/dt (of the lagged "
+                           "speeds) in the nominal yaw model (rotor actuator only)")
     controller_mass: bool = Field(
         True, description="z model with the mass the controller's thrust law used (its "
                           "m_hat info column) when it logs one; false: the believed "
@@ -192,6 +196,7 @@ def pack(p: DOBParams, ctx: EstimatorContext) -> np.ndarray:
     E[E_MASS_SLOT] = (ctx.info_start + ctx.info.index("m_hat")
                       if p.controller_mass and "m_hat" in ctx.info else -1.0)
     E[E_BODY] = float(ctx.plant == "newton-euler")
+    E[E_REACT] = float(p.reaction and ctx.rotors)
     return E
 
 
@@ -273,7 +278,10 @@ def estimate_dob(t, dtc, meas, out_prev, E, es, dhat):
         es[S_AIR] = 0.0
         es[S_STARTED] = 1.0
     else:
+        om0 = -es[S_W] + es[S_W + 1] - es[S_W + 2] + es[S_W + 3]
         u1, u2, u3, u4, Om = applied_inputs_mean(out_prev, E, es, dtc)
+        if E[E_REACT] > 0.0:   # Im dOmega/dt over the period, of the lagged speeds
+            u4 += E[A_IM] * (-es[S_W] + es[S_W + 1] - es[S_W + 2] + es[S_W + 3] - om0) / dtc
         Ixx, Iyy, Izz = E[A_IXX], E[A_IYY], E[A_IZZ]
         # (3.26)-(3.28) in the Euler-angle rates, or (3.18) in the body rates:
         # the same gyroscopic terms

@@ -58,9 +58,10 @@ MODE_NOTES = {
          "physical-nominal, -wind, -mass (0.1-7 kg), and classical SMC retuned to fly "
          "(physical-smc-*) for C9-C11",
     CLAIMS_CFG: "the claims configuration asmc-claims (docs/claims-config.md: dob-asmc with "
-                "the gains and options \"claims\", observer wn = 30.8 rad/s) in physical mode, "
-                "one gain set: scenarios claims-nominal, -wind, -mass (0.1-7 kg); C9-C11 "
-                "against the same retuned classical SMC (physical-smc-*)",
+                "the gains and options \"claims\", the yaw command shaped for the rotors' "
+                "reaction torque, an observer that models it) in physical mode, one gain set: "
+                "scenarios claims-nominal, -wind, -mass (0.1-7 kg); C9-C11 against the same "
+                "retuned classical SMC (physical-smc-*)",
     "ideal-literal": "ideal mode with Appendix B's literal outer loop "
                      "(controller.outer_loop = \"literal\"): the x/y laws' virtual controls "
                      "Ux, Uy of x'' = U1 Ux / m, the measured x and y as the roll and pitch "

@@ -34,14 +34,17 @@ DOB_ASMC = _spec("dob-asmc",
                  {"gains": "dob-asmc (physical-asmc, ki = 0 on phi, theta, psi, z)",
                   "options": "physical"},
                  info=INFO_DHAT, estimator="dob")
-#: the observer rate of the claims configuration [rad/s] (docs/claims-config.md)
-CLAIMS_DOB_WN = 30.7628
+#: the claims configuration's observer (docs/claims-config.md): rates [rad/s]
+#: and the rotors' reaction torque in its yaw model
+CLAIMS_DOB = {"wn": {"phi": 47.0782, "theta": 47.0782, "psi": 34.7895, "z": 47.0782},
+              "reaction": True}
 ASMC_CLAIMS = _spec("asmc-claims",
                     "the claims configuration: dob-asmc with per-channel prefilters, a "
-                    "stiffer z surface and a 31 rad/s observer (docs/claims-config.md)",
+                    "yaw command shaped for the reaction torque, an observer that models it "
+                    "(docs/claims-config.md)",
                     ClaimsASMC, ("lam", "kp", "ki", "beta"),
-                    {"gains": "claims", "options": "claims", "estimator": "dob, wn = 30.8"},
+                    {"gains": "claims", "options": "claims", "estimator": "dob, wn = 47 (yaw 35), reaction torque modelled"},
                     info=INFO_DHAT, estimator="dob",
-                    estimator_defaults={"wn": CLAIMS_DOB_WN})
+                    estimator_defaults=CLAIMS_DOB)
 
 __all__ = ["ASMC", "SMC", "ASMC_PHYSICAL", "ASMC_CLAIMS", "DOB_ASMC", "SlidingModeParams"]

@@ -19,7 +19,7 @@ from ...params import Airframe, GAIN_PRESETS, gains as resolve_gains
 from .layout import (C_DHAT, C_FILT_WN, C_FILT_ZETA, C_FREEZE, C_GAMMA_M, C_LAW, C_LIFT, C_LIFT_MASS,
                      C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_OUTER,
                      C_PREFILTER, C_PREFILTER_PSI, C_PREFILTER_Z, C_SWITCH, C_TCAP,
-                     C_THRUST_TILT, C_TILT_MAX, FREEZE_ALL, FREEZE_CHANNEL, FREEZE_OFF,
+                     C_THRUST_TILT, C_TILT_MAX, C_YAW_REACT, FREEZE_ALL, FREEZE_CHANNEL, FREEZE_OFF,
                      GAIN_BLOCKS, LAW_CODES, OUTER_CODES, PARAMS, SW_CODES)
 
 PosF = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -79,9 +79,9 @@ OPTION_PRESETS: dict[str, dict[str, Any]] = {
 # gains "claims": the physical options with per-channel prefilter rates
 OPTION_PRESETS["claims"] = {
     **OPTION_PRESETS["physical"],
-    "prefilter": {"xy": 5.5363, "z": 4.5, "psi": 10.5945},
-    "mass_scaling": {"floor": 0.2036, "knee": 0.9, "xy": True},
-    "torque_cap": 1.0, "filter_wn": 41.3336,
+    "prefilter": {"xy": 5.2201, "z": 4.5, "psi": 24.7019},
+    "mass_scaling": {"floor": 0.165, "knee": 0.8797, "xy": True},
+    "torque_cap": 0.9, "filter_wn": 54.1421, "yaw_reaction": 0.6045,
 }
 _OFFABLE = ("options", "liftoff", "mass", "mass_scaling", "antiwindup", "torque_cap", "prefilter")
 
@@ -121,6 +121,10 @@ class SlidingModeParams(BaseModel):
     mass: MassAdaptation | None = None
     mass_scaling: MassScaling | None = None
     thrust_tilt: bool = Field(False, description="limit the tilt to the thrust available")
+    yaw_reaction: float = Field(0.0, ge=0, le=1, allow_inf_nan=False,
+                                description="shape the yaw command for the rotors' spin-up "
+                                            "reaction torque: the share of its zero "
+                                            "cancelled, 0 (off) to 1 (docs/claims-config.md)")
     antiwindup: Literal["all", "channel"] | None = Field(
         None, description="freeze adaptation and integrals while saturated: all (on the "
                           "actuator's flag) | channel (the channels whose demand cannot be met)")
@@ -201,6 +205,7 @@ def pack_sliding_mode(p: SlidingModeParams, model: Airframe) -> np.ndarray:
     else:
         C[C_M_LO], C[C_M_HI] = MassAdaptation.model_fields["bounds"].default
     C[C_THRUST_TILT] = float(p.thrust_tilt)
+    C[C_YAW_REACT] = float(p.yaw_reaction)
     C[C_FREEZE] = {None: FREEZE_OFF, "all": FREEZE_ALL, "channel": FREEZE_CHANNEL}[p.antiwindup]
     pf = p.prefilter
     if isinstance(pf, Prefilter):
@@ -275,7 +280,8 @@ class DobASMC(PhysicalASMC):
 
 class ClaimsASMC(DobASMC):
     """The claims configuration (docs/claims-config.md): dob-asmc with the gains
-    and options "claims" and the observer at 30.8 rad/s, one gain set for the
+    and options "claims" (the yaw command shaped for the rotors' reaction
+    torque) and an observer that models that torque; one gain set for the
     nominal, wind and mass scenarios."""
 
     name: Literal["asmc-claims"] = "asmc-claims"

@@ -55,7 +55,7 @@ from ...state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, DPHI, DPSI, DT
 from ..base import N_OUT, OUT_PHI_REF, OUT_THETA_REF
 from ..outer_loop import (appendix_b_references, filter_accel, filter_advance,
                           thrust_and_attitude)
-from .layout import (C_BETA, C_DEAD, C_DHAT, C_EPS, C_FILT_WN, C_FILT_ZETA, C_FREEZE, C_GAMMA0,
+from .layout import (C_BETA, C_YAW_REACT, C_DEAD, C_DHAT, C_EPS, C_FILT_WN, C_FILT_ZETA, C_FREEZE, C_GAMMA0,
                      C_GAMMA_M, C_GMAX, C_K, C_KI, C_KP, C_LAM, C_LAW, C_LIFT, C_LIFT_MASS,
                      C_M_HI, C_M_LO, C_MKNEE, C_MREL, C_MSCALE, C_MSCALE_XY, C_OUTER,
                      C_PREFILTER, C_PREFILTER_PSI, C_PREFILTER_Z,
@@ -63,7 +63,7 @@ from .layout import (C_BETA, C_DEAD, C_DHAT, C_EPS, C_FILT_WN, C_FILT_ZETA, C_FR
                      FREEZE_CHANNEL, I_AX, I_AY, I_DHAT, I_DPHI_REF, I_DTHETA_REF, I_GAMMA,
                      I_MHAT,
                      I_S, LAW_FIXED, LAW_INTEGRAL, LAW_PROPORTIONAL, OUTER_LITERAL, S_AIR, S_DDE0, S_DE0,
-                     S_E0, S_FILT, S_FLAG, S_GAMMA, S_ID_F, S_ID_M, S_ID_T, S_ID_V, S_INT,
+                     S_E0, S_FILT, S_FLAG, S_U4F, S_GAMMA, S_ID_F, S_ID_M, S_ID_T, S_ID_V, S_INT,
                      S_MHAT, S_STARTED, S_T0, S_T0XY, S_Z0, SW_TANH)
 
 
@@ -285,6 +285,25 @@ def adapt(dtc, sat, C, cs, info, law, U1, U2, U3, U4, e_phi, e_theta, e_psi, e_z
 
 
 @jitable
+def yaw_reaction_shape(U4, U1, dtc, C, cs):
+    """The yaw command that, with the rotors' spin-up reaction torque, gives
+    the yaw torque ``U4`` asked (docs/claims-config.md, "What limits C7").
+
+    About a rotor speed w, the drag torque of a speed difference Omega is
+    2 d w Omega and its change adds Im dOmega/dt (model/aero.py): the torque of
+    a command u is u (1 + c s) through the motors, c = Im / (2 d w), a zero
+    that kicks every change of the yaw command.  The command is u = U4 /
+    (1 + c s): a first-order lag of time constant c (exact over the period),
+    w the collective speed of U1; ``yaw_react`` scales c (the share of the
+    zero cancelled)."""
+    w = math.sqrt(max(U1, 0.0) / (4.0 * C[A_B]))
+    c = max(C[C_YAW_REACT] * C[A_IM] / (2.0 * C[A_D] * max(w, 1.0)), 1e-6)
+    keep = math.exp(-dtc / c)
+    cs[S_U4F] = U4 + (cs[S_U4F] - U4) * keep
+    return cs[S_U4F]
+
+
+@jitable
 def sliding_mode_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
     """One control update of the sliding-mode family (the contract of
     :func:`quadsmc.control.base.step_signature`)."""
@@ -364,6 +383,8 @@ def sliding_mode_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
                                                     law, switching, info, sc))
     U4 = Izz * (ddpsr - f_psi - d_psi + channel(CH_PSI, e_psi, dpsr - dpsi, C, cs, law,
                                                 switching, info, sc))
+    if C[C_YAW_REACT] > 0.0:
+        U4 = yaw_reaction_shape(U4, U1, dtc, C, cs)
     U2, U3, U4, t_clip, y_clip = torque_cap(U1, U2, U3, U4, C)
     out[0], out[1], out[2], out[3] = U1, U2, U3, U4
     if C[C_LIFT_MASS] > 0.0 and cs[S_AIR] == 0.0:

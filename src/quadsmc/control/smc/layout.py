@@ -43,15 +43,17 @@ PARAMS = Layout(
     ("prefilter_z", 1),            # the prefilter rate of z [rad/s] (= prefilter if one rate)
     ("prefilter_psi", 1),          # the prefilter rate of psi [rad/s]
     ("outer", 1),                  # OUTER_*: the outer loop's reading (thesis-notes row 10)
+    ("yaw_react", 1),              # 1: yaw command shaped for the rotors' reaction torque
 )
 (C_LAM, C_BETA, C_K, C_EPS, C_GAMMA0, C_GMAX, C_KP, C_KI, C_SIGMA, C_DEAD) = PARAMS.starts(
     *GAIN_BLOCKS)
 (C_LAW, C_SWITCH, C_FILT_WN, C_FILT_ZETA, C_TILT_MAX, C_GAMMA_M, C_M_LO, C_M_HI,
  C_THRUST_TILT, C_FREEZE, C_PREFILTER, C_LIFT, C_TCAP, C_MSCALE, C_MSCALE_XY, C_MREL,
- C_LIFT_MASS, C_MKNEE, C_DHAT, C_PREFILTER_Z, C_PREFILTER_PSI, C_OUTER) = PARAMS.starts(
+ C_LIFT_MASS, C_MKNEE, C_DHAT, C_PREFILTER_Z, C_PREFILTER_PSI, C_OUTER,
+ C_YAW_REACT) = PARAMS.starts(
     "law", "switching", "filter_wn", "filter_zeta", "tilt_max", "gamma_m", "m_lo", "m_hi",
     "thrust_tilt", "freeze", "prefilter", "lift", "tcap", "mscale", "mscale_xy", "mrel",
-    "lift_mass", "mknee", "dhat", "prefilter_z", "prefilter_psi", "outer")
+    "lift_mass", "mknee", "dhat", "prefilter_z", "prefilter_psi", "outer", "yaw_react")
 
 STATE = Layout(
     ("gamma", CHANNELS),           # adaptive gains
@@ -71,11 +73,12 @@ STATE = Layout(
     ("id_v", 1),                   # vertical speed at the window start
     ("id_f", 1),                   # integral of the lagged thrust over the window [N s]
     ("id_m", 1),                   # the mass identified at lift-off (0: none)
+    ("u4f", 1),                    # the shaped yaw command (yaw_react) [N m]
 )
 (S_GAMMA, S_FILT, S_STARTED, S_INT, S_MHAT, S_E0, S_DE0, S_T0, S_AIR, S_T0XY, S_Z0, S_DDE0,
- S_FLAG, S_ID_T, S_ID_V, S_ID_F, S_ID_M) = STATE.starts(
+ S_FLAG, S_ID_T, S_ID_V, S_ID_F, S_ID_M, S_U4F) = STATE.starts(
     "gamma", "filt", "started", "int", "m_hat", "e0", "de0", "t0", "air", "t0xy", "z0",
-    "dde0", "flag", "id_t", "id_v", "id_f", "id_m")
+    "dde0", "flag", "id_t", "id_v", "id_f", "id_m", "u4f")
 
 _INFO_BLOCKS = (
     ("gamma", CHANNELS),           # switching gain in force
