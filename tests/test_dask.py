@@ -1,10 +1,11 @@
-"""``quadsmc sweep`` / ``quadsmc tune`` on a real Dask cluster: a ``dask
+"""``quadsmc sweep`` / ``tune`` / ``compare`` on a real Dask cluster: a ``dask
 scheduler`` and two ``dask worker`` processes on localhost (free ports), the
 results identical to the in-process run's, also when a worker is killed in
 the middle of the sweep (its batch runs again elsewhere)."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -28,6 +29,14 @@ SWEEP = ["thesis-nominal", "--monte-carlo", str(N_CASES), "--seed", "11", "--set
 TUNE = ["physical-nominal", "physical-mass@m0.1", "--params", "lam.z,kp.xy,ki.att",
         "--bounds", "0.3x:3x", "--pop", "8", "--gens", "2", "--set", "duration=1.0",
         "--set", "metrics.t_from=0.5"]
+
+#: a small compare: 2 controllers on physical-wind (2 cases; the SMC baseline of
+#: C9-C11 flown too), 2 s with the wind from 1.2 s to 1.6 s, a 2 x 2 robustness grid
+COMPARE = ["compare", "pd", "asmc-physical", "--scenarios", "physical-wind", "--set",
+           "duration=2", "--set", "disturbance.t0=1.2", "--set", "disturbance.t1=1.6",
+           "--grid", "mass=0.5,3", "--grid", "wind=0,2"]
+COMPARE_FILES = ("leaderboard.csv", "leaderboard.parquet", "winners.csv", "claims.json",
+                 "claims.md", "robustness.parquet")
 
 
 def _free_port() -> int:
@@ -120,6 +129,26 @@ def test_sweep_and_tune_on_a_cluster_match_in_process(tmp_path, cluster):
 
 
 @pytest.mark.slow
+def test_compare_on_a_cluster_matches_in_process(tmp_path, cluster):
+    """Every entry's flights and its grid's chunks run as tasks on the cluster's
+    workers; the leaderboard, winners, claims and robustness files are the same
+    bytes, compare.json the same but for its timing."""
+    address, _ = cluster
+    ok(_run(tmp_path, *COMPARE, "--out", "C0"))
+    p = ok(_run(tmp_path, *COMPARE, "--out", "C1", "--scheduler", address))
+    # 2 entries: 2 flight tasks and 2 x 2 grid chunks (the grid split per worker)
+    assert "2 entries: 6 tasks on the cluster (2 workers)" in p.stderr
+    for name in COMPARE_FILES:
+        assert (tmp_path / "C1" / name).read_bytes() == (tmp_path / "C0" / name).read_bytes(), \
+            name
+    a, b = (json.loads((tmp_path / c / "compare.json").read_text()) for c in ("C0", "C1"))
+    assert a.pop("timing").keys() == b.pop("timing").keys()
+    assert a == b
+    board = (tmp_path / "C0" / "leaderboard.csv").read_text().splitlines()
+    assert len(board) == 1 + 2 * 2           # a row per controller and case
+
+
+@pytest.mark.slow
 def test_local_workers_match_in_process(tmp_path):
     small = ["thesis-nominal", "--monte-carlo", "60", "--set", "duration=0.3", "--chunk", "16"]
     ok(_run(tmp_path, "sweep", *small, "--out", "A"))
@@ -139,3 +168,9 @@ def test_scheduler_and_workers_together_is_a_one_line_error(tmp_path):
     assert "Traceback" not in p.stderr
     p = _run(tmp_path, "sweep", "thesis-nominal", "--monte-carlo", "2", "--workers", "0")
     assert p.returncode != 0 and "--workers 0: must be >= 1" in p.stderr
+    p = _run(tmp_path, "compare", "pd", "--scenarios", "physical-nominal", "--no-robustness",
+             "--workers", "2", "--scheduler", "tcp://127.0.0.1:1", "--out", "C")
+    assert p.returncode == 2
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "--scheduler and --workers" in lines[0], p.stderr
+    assert not (tmp_path / "C").exists()

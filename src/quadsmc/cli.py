@@ -458,12 +458,15 @@ def compare(
         help="rewrite the compare section (<!-- compare:start/end -->) of this README")
     ] = None,
     max_memory: MaxMemory = None,
+    scheduler: Scheduler = None,
+    workers: Workers = None,
 ) -> None:
     """The leaderboard: every controller flies the same scenarios (plant, reference,
     wind), scored by the same code as quadsmc run; writes leaderboard.csv/.parquet/.md,
     claims.md/.json (C1-C11 per controller), robustness maps, overlay figures and
     compare.json."""
     from .studies.compare import DEFAULT_GRID, TuneSettings, plan_compare, run_compare
+    from .studies.distributed import open_pool
     lim = _max_memory(max_memory)
     if grid and not robustness:
         _fail("--grid with --no-robustness: the grid would not be flown; drop one")
@@ -477,8 +480,10 @@ def compare(
             for note in plan.notes:
                 err_console.print(f"note: {note}", markup=False, highlight=False,
                                   soft_wrap=True)
-            res = run_compare(plan, max_memory=lim, progress=lambda m: err_console.print(
-                m, markup=False, highlight=False, soft_wrap=True))
+            with open_pool(scheduler, workers) as pool:
+                res = run_compare(plan, max_memory=lim, pool=pool,
+                                  progress=lambda m: err_console.print(
+                                      m, markup=False, highlight=False, soft_wrap=True))
             if update_readme is not None:
                 from .report.compare import update_readme as upd
                 upd(update_readme, Path(res["out"]))

@@ -446,6 +446,31 @@ def overlay_traces(rs: list, status: dict[str, str]) -> dict:
     return out
 
 
+def entry_flights(shared: dict, item) -> dict:
+    """One entry's flights, scored: ``item`` = (entry, {label: Scenario}) (the
+    scenarios loaded by :func:`load_entry`), ``shared["baseline"]`` the SMC
+    baseline's results (or None).  Flies them (:func:`fly`) and returns the
+    leaderboard ``rows``, the ``overlays`` ({label: {case: trace}}), the
+    ``claims`` and ``sim_s`` (the flights' wall time).  A pure function of its
+    inputs: a Dask task of ``compare --scheduler/--workers``, or called
+    in-process."""
+    e, scen = item
+    ts = time.perf_counter()
+    flown = fly(scen)
+    sim_s = time.perf_counter() - ts
+    rows: list[dict] = []
+    overlays: dict = {}
+    for lb, rs in flown.items():
+        scored = score(e, lb, rs)
+        rows.extend(scored)
+        st = {r["case"]: r["status"] for r in scored}
+        for case, tr in overlay_traces(rs, st).items():
+            key = case if scen[lb].cases else None      # None: the scenario's one flight
+            overlays.setdefault(lb, {})[key] = tr
+    claims = judge_claims(flown, e.key, shared["baseline"])
+    return {"rows": rows, "overlays": overlays, "claims": claims, "sim_s": sim_s}
+
+
 # --------------------------------------------------------------------------- #
 # claims
 # --------------------------------------------------------------------------- #
@@ -498,17 +523,25 @@ def robustness_fraction(results: pd.DataFrame) -> float:
     return float((results["status"] == "finished").mean())
 
 
-def run_grid(plan: ComparePlan, e: Entry, max_memory=None):
-    """The robustness grid of entry ``e``: (sweep plan, results frame)."""
-    from .sweep import plan_sweep, run_chunk
+def grid_chunks(plan: ComparePlan, e: Entry, max_memory=None, n_workers: int = 1):
+    """The robustness grid of entry ``e``: (sweep plan, the case indices of each
+    kernel batch: at most LOG_BUDGET of log each, and at most a ``n_workers``-th
+    of the grid)."""
+    from .sweep import plan_sweep
     sp = plan_sweep(ROBUSTNESS_SCENARIO, sets=robustness_sets(plan, e), mode=plan.mode,
                     grid=plan.grid, max_memory=max_memory)
     b0 = sp.combo_batch
     n_log = b0.n_steps // b0.log_every + 1
-    cap = max(1, LOG_BUDGET // (n_log * len(b0.columns) * 8))
     n = len(sp)
-    parts = [run_chunk(sp, np.arange(k, min(n, k + cap))) for k in range(0, n, cap)]
-    return sp, pd.concat(parts, ignore_index=True)
+    cap = max(1, min(LOG_BUDGET // (n_log * len(b0.columns) * 8), -(-n // max(1, n_workers))))
+    return sp, [np.arange(k, min(n, k + cap)) for k in range(0, n, cap)]
+
+
+def run_grid(plan: ComparePlan, e: Entry, max_memory=None):
+    """The robustness grid of entry ``e``: (sweep plan, results frame)."""
+    from .sweep import run_chunk
+    sp, chunks = grid_chunks(plan, e, max_memory)
+    return sp, pd.concat([run_chunk(sp, idx) for idx in chunks], ignore_index=True)
 
 
 # --------------------------------------------------------------------------- #
@@ -550,20 +583,26 @@ def _say(progress, msg: str) -> None:
         progress(msg)
 
 
-def run_compare(plan: ComparePlan, max_memory=None, progress=None) -> dict:
+def run_compare(plan: ComparePlan, max_memory=None, progress=None, pool=None) -> dict:
     """Fly, score and write everything (the output folder checked and locked
-    first; tune folders checked before any flight)."""
+    first; tune folders checked before any flight).  ``pool``: a
+    :class:`quadsmc.studies.distributed.Pool`; every entry's flights
+    (:func:`entry_flights`), its robustness grid's chunks and the tunes'
+    generations run on its Dask cluster, the entries without a tune all at
+    once, then the tunes, then the tuned entries; the same files (bar
+    compare.json's timing) as in-process."""
     from . import tune as tune_mod
     with outputs.open_output(plan.out, COMMAND) as o:
         for n in plan.tune_plans:
             tune_mod.check_out(plan.tune_root / n)
-        return _run(plan, o, max_memory, progress)
+        return _run(plan, o, max_memory, progress, pool)
 
 
-def _run(plan: ComparePlan, o, max_memory, progress) -> dict:
+def _run(plan: ComparePlan, o, max_memory, progress, pool=None) -> dict:
     from ..report import compare as rep
     from ..scenarios.schema import load
-    from .sweep import draw_map
+    from .distributed import run_jobs
+    from .sweep import draw_map, run_chunk
     from . import tune as tune_mod
     from .run import gains_sets
 
@@ -585,62 +624,108 @@ def _run(plan: ComparePlan, o, max_memory, progress) -> dict:
                                            mode=plan.mode)})[SMC_BASELINE]
         t_sim += time.perf_counter() - ts
 
-    def do_entry(e: Entry) -> None:
-        nonlocal t_sim
-        flown_entries.append(e)
+    ctx = {"baseline": baseline}
+    n_workers = 1 if pool is None else pool.n_workers
+
+    def jobs_of(e: Entry) -> tuple:
+        """(grid's sweep plan or None, the entry's jobs: its flights, its grid)."""
         scen = {lb: load_entry(plan, e, lb) for lb in plan.scenarios}
-        ts = time.perf_counter()
-        flown = fly(scen)
-        t_sim += time.perf_counter() - ts
-        for lb, rs in flown.items():
-            scored = score(e, lb, rs)
-            rows.extend(scored)
-            st = {r["case"]: r["status"] for r in scored}
-            for case, tr in overlay_traces(rs, st).items():
-                key = case if scen[lb].cases else None      # None: the scenario's one flight
+        jobs = [(entry_flights, ctx, [(e, scen)])]
+        sp = None
+        if plan.grid is not None:
+            sp, chunks = grid_chunks(plan, e, max_memory, n_workers)
+            jobs.append((run_chunk, sp, chunks))
+        return sp, jobs
+
+    def record(e: Entry, sp, done: list) -> None:
+        """Entry ``e``'s results (``done``: its jobs' results) into the tables."""
+        flown_entries.append(e)
+        w = done[0][0]
+        rows.extend(w["rows"])
+        for lb, by_case in w["overlays"].items():
+            for key, tr in by_case.items():
                 overlays.setdefault(lb, {}).setdefault(key, {})[e.key] = tr
-        claims[e.key] = judge_claims(flown, e.key, baseline)
-        mine = [r for r in rows if r["entry"] == e.key]
+        claims[e.key] = w["claims"]
+        mine = w["rows"]
         msg = (f"{e.key}: {len(mine)} flights, "
                f"{sum(r['status'] == 'finished' for r in mine)} finished")
-        del flown
-        if plan.grid is not None:
-            ts = time.perf_counter()
-            sp, res = run_grid(plan, e, max_memory)
-            t_sim += time.perf_counter() - ts
+        if sp is not None:
+            res = pd.concat(done[1], ignore_index=True)
             robust[e.key] = robustness_fraction(res)
             grids.append(pd.concat([pd.DataFrame({"entry": [e.key] * len(res)}), res], axis=1))
             maps[e.key] = (sp, res)
             msg += f"; robustness {robust[e.key]:.0%} of {len(res)} grid flights"
         _say(progress, msg)
 
-    for n in plan.controllers:
-        do_entry(next(e for e in plan.entries if e.key == n))
-        if n in plan.gains_files:
-            do_entry(next(e for e in plan.entries if e.controller == n and e.key != n))
-        if n in plan.tune_plans:
-            tp, tdir = plan.tune_plans[n], plan.tune_root / n
+    def do_entry(e: Entry) -> None:                 # in-process
+        nonlocal t_sim
+        sp, jobs = jobs_of(e)
+        done = run_jobs(None, jobs[:1])
+        t_sim += done[0][0]["sim_s"]
+        ts = time.perf_counter()
+        done += run_jobs(None, jobs[1:])
+        t_sim += time.perf_counter() - ts
+        record(e, sp, done)
 
-            def tick(gen, total, best, n=n):
-                if gen:
-                    _say(progress, f"tune {n}: generation {gen}/{total}, best cost "
-                                   f"{best:.5g}")
-            ts = time.perf_counter()
-            res = tune_mod.run_tune(tp, out=tdir, progress=tick, max_memory=max_memory)
-            t_tune = time.perf_counter() - ts
-            st = plan.tune
-            label = (f"tuned (GA pop {st.pop} x {st.gens} gens, seed {st.seed}, cost "
-                     f"{res['best_cost']:.4g} from {res['start_cost']:.4g}"
-                     + ("" if res["improved"] else "; no improvement: the default gains")
-                     + ")")
-            gfile = tdir / tune_mod.GAINS_NAME
-            e = Entry(f"{n} (tuned)", n, label, gains_sets(gfile), str(gfile))
-            tunes[n] = {"out": str(tdir), "gains_file": str(gfile),
-                        "start_cost": res["start_cost"], "best_cost": res["best_cost"],
-                        "improved": res["improved"], "evals": res["evals"],
-                        "params": res["params"], "tune_s": t_tune,
-                        "command": tune_command(plan, n, tdir)}
-            do_entry(e)
+    def do_entries(entries: list[Entry]) -> None:   # on the cluster, all at once
+        nonlocal t_sim
+        prepared = [jobs_of(e) for e in entries]
+        flat = [job for _, jobs in prepared for job in jobs]
+        _say(progress, f"{len(entries)} entries: {sum(len(j[2]) for j in flat)} tasks on the "
+                       f"cluster ({n_workers} workers)")
+        ts = time.perf_counter()
+        done = run_jobs(pool, flat)
+        t_sim += time.perf_counter() - ts
+        k = 0
+        for e, (sp, jobs) in zip(entries, prepared):
+            results[e.key] = (sp, done[k:k + len(jobs)])
+            k += len(jobs)
+
+    def do_tune(n: str) -> Entry:
+        tp, tdir = plan.tune_plans[n], plan.tune_root / n
+
+        def tick(gen, total, best, n=n):
+            if gen:
+                _say(progress, f"tune {n}: generation {gen}/{total}, best cost "
+                               f"{best:.5g}")
+        ts = time.perf_counter()
+        res = tune_mod.run_tune(tp, out=tdir, progress=tick, max_memory=max_memory, pool=pool)
+        t_tune = time.perf_counter() - ts
+        st = plan.tune
+        label = (f"tuned (GA pop {st.pop} x {st.gens} gens, seed {st.seed}, cost "
+                 f"{res['best_cost']:.4g} from {res['start_cost']:.4g}"
+                 + ("" if res["improved"] else "; no improvement: the default gains")
+                 + ")")
+        gfile = tdir / tune_mod.GAINS_NAME
+        tunes[n] = {"out": str(tdir), "gains_file": str(gfile),
+                    "start_cost": res["start_cost"], "best_cost": res["best_cost"],
+                    "improved": res["improved"], "evals": res["evals"],
+                    "params": res["params"], "tune_s": t_tune,
+                    "command": tune_command(plan, n, tdir)}
+        return Entry(f"{n} (tuned)", n, label, gains_sets(gfile), str(gfile))
+
+    def own_entries(n: str) -> list[Entry]:
+        """Controller ``n``'s default entry and its gains-file entry (if any)."""
+        es = [next(e for e in plan.entries if e.key == n)]
+        if n in plan.gains_files:
+            es.append(next(e for e in plan.entries if e.controller == n and e.key != n))
+        return es
+
+    if pool is None:
+        for n in plan.controllers:
+            for e in own_entries(n):
+                do_entry(e)
+            if n in plan.tune_plans:
+                do_entry(do_tune(n))
+    else:
+        results: dict[str, tuple] = {}
+        do_entries([e for n in plan.controllers for e in own_entries(n)])
+        tuned = {n: do_tune(n) for n in plan.controllers if n in plan.tune_plans}
+        if tuned:
+            do_entries(list(tuned.values()))
+        for n in plan.controllers:          # the in-process order
+            for e in own_entries(n) + ([tuned[n]] if n in tuned else []):
+                record(e, *results[e.key])
 
     table = pd.DataFrame(rows, columns=list(ID_COLUMNS) + list(COLUMNS))
     win = winners(table)

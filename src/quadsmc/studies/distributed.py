@@ -1,18 +1,22 @@
 """Batches of cases on a Dask cluster (``dask.distributed``, Rocklin 2015:
 "Dask: parallel computation with blocked algorithms and task scheduling").
 
-``quadsmc sweep`` and ``quadsmc tune`` take ``--scheduler ADDRESS`` (a running
-``dask scheduler``, its workers started with ``dask worker ADDRESS``) or
-``--workers N`` (a :class:`~distributed.LocalCluster` of N single-threaded
-worker processes started by the command and closed when it ends); with
-neither they run in-process.
+``quadsmc sweep``, ``quadsmc tune`` and ``quadsmc compare`` take
+``--scheduler ADDRESS`` (a running ``dask scheduler``, its workers started
+with ``dask worker ADDRESS``) or ``--workers N`` (a
+:class:`~distributed.LocalCluster` of N single-threaded worker processes
+started by the command and closed when it ends); with neither they run
+in-process.
 
 What a task is: one batch of the in-process run (a sweep chunk: ``run_chunk``
 of the same case indices; a block of a tune generation's candidates:
-``evaluate`` of those rows), a pure function of the plan and its indices.
+``evaluate`` of those rows; a compare entry's flights, one kernel batch per
+timing, scored: ``compare.entry_flights``, and the chunks of its robustness
+grid: ``run_chunk``), a pure function of the plan and its items.
 The plan goes to every worker once (``scatter``, broadcast); the results
 come back as data frames / arrays and are written by the command's process
-only (the sweep's parts, the tune's checkpoint), so resuming is unchanged.
+only (the sweep's parts, the tune's checkpoint, the compare's files), so
+resuming is unchanged.
 Every vehicle's flight is independent of the batch it runs in, so the
 results are identical to an in-process run.  A task whose worker dies is run
 again on another (Dask's own recovery), and ``retries`` more times if it
@@ -55,22 +59,46 @@ class Pool:
     def n_workers(self) -> int:
         return max(1, len(self.client.scheduler_info().get("workers", {})))
 
-    def map(self, fn, shared, items):
-        from distributed import as_completed
-        if id(shared) not in self._shared:         # the plan is sent once per command
+    def _scattered(self, shared):
+        """``shared``'s future on the workers: sent once per command (broadcast)."""
+        if id(shared) not in self._shared:
             self._shared[id(shared)] = (shared, self.client.scatter(shared, broadcast=True,
                                                                     hash=True))
-        shared_f = self._shared[id(shared)][1]
+        return self._shared[id(shared)][1]
+
+    def map(self, fn, shared, items):
+        for _, i, result in self.map_jobs([(fn, shared, items)]):
+            yield i, result
+
+    def map_jobs(self, jobs):
+        """Several maps at once: ``jobs`` is a list of ``(fn, shared, items)``; every
+        task is submitted first, then ``(job, position, result)`` is yielded as
+        each finishes."""
+        from distributed import as_completed
         futs = {}
-        for i, item in enumerate(items):
-            f = self.client.submit(_task, fn, shared_f, item, retries=RETRIES, pure=True)
-            futs[f] = i
+        for j, (fn, shared, items) in enumerate(jobs):
+            shared_f = self._scattered(shared)
+            for i, item in enumerate(items):
+                f = self.client.submit(_task, fn, shared_f, item, retries=RETRIES, pure=True)
+                futs[f] = (j, i)
         try:
             for f in as_completed(futs):
-                yield futs[f], f.result()
+                yield (*futs[f], f.result())
         finally:
             for f in futs:
                 f.cancel()
+
+
+def run_jobs(pool, jobs) -> list[list]:
+    """``[[fn(shared, item) for item in items] for (fn, shared, items) in jobs]``:
+    in-process (``pool`` None, in that order) or on the pool's cluster (all the
+    tasks at once); the same results either way."""
+    if pool is None:
+        return [[fn(shared, item) for item in items] for fn, shared, items in jobs]
+    out = [[None] * len(items) for _, _, items in jobs]
+    for j, i, result in pool.map_jobs(jobs):
+        out[j][i] = result
+    return out
 
 
 @contextmanager
