@@ -7,7 +7,10 @@ threads and imports stay out of the quadsmc measurements) as
 
 and reads one JSON object from the last line of its stdout: the entries
 ``rotorpy_single`` and ``rotorpy_batch`` (each ``vehicle_steps_per_s`` or
-``null`` with ``skipped``: the reason) and the versions used.
+``null`` with ``skipped``: the reason) and the versions used.  ``single_s``
+0 leaves ``rotorpy_single`` out, an empty ``batch_n`` ``rotorpy_batch``
+(``run_bench`` starts one process per batch size, the kernel timed again
+between them).
 
 What runs (RotorPy's own parts, nothing re-implemented):
 
@@ -250,6 +253,8 @@ def measure(single_s: float, batch_n, batch_s: float, rate: float = RATE_HZ) -> 
                 "rotorpy_batch": _skipped(why, WORKLOAD)}
     for key, fn in (("rotorpy_single", lambda: single(single_s, rate)),
                     ("rotorpy_batch", lambda: batch_best(ns, batch_s, rate))):
+        if (key == "rotorpy_single" and single_s <= 0) or (key == "rotorpy_batch" and not ns):
+            continue                              # not asked for in this call
         try:
             out[key] = fn()
         except Exception as err:  # noqa: BLE001 - recorded, never faked

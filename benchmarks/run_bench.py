@@ -78,6 +78,9 @@ KEYS = ("plain_python", "solve_ivp", "quadsmc_single", "quadsmc_batch",
 TURBULENCE_SETS = ('params.preset="physical-drag"', 'wind.model="dryden"',
                    'wind.intensity="moderate"')
 PEER = Path(__file__).with_name("rotorpy_peer.py")
+#: quadsmc_single's and quadsmc_batch's measurements, to repeat next to a peer's
+#: (set by measure_kernel): vehicle-steps/s now
+AGAIN: dict = {}
 C_SOURCE = Path(__file__).with_name("c_reference.c")
 
 
@@ -204,6 +207,7 @@ def measure_kernel(cfg: Config, say=_say) -> tuple[dict, dict, dict, dict]:
     single = _entry(b.n_steps, 1, b.dt, wall, what, repeats=max(1, cfg.repeats),
                     warmup_call_s=warmup, statuses=_statuses(st["single"]))
     say(f"  single: {single['vehicle_steps_per_s']:.4g} vehicle-steps/s")
+    AGAIN["single"] = lambda: b.n_steps / _best(one, cfg.repeats)
 
     bb = b.take(np.zeros(cfg.batch, dtype=np.int64))
     say(f"quadsmc kernel: batch of {cfg.batch} ...")
@@ -216,6 +220,7 @@ def measure_kernel(cfg: Config, say=_say) -> tuple[dict, dict, dict, dict]:
     batch = _entry(b.n_steps * cfg.batch, cfg.batch, b.dt, wall, what,
                    repeats=max(1, cfg.batch_repeats), statuses=_statuses(st["batch"]))
     say(f"  batch: {batch['vehicle_steps_per_s']:.4g} vehicle-steps/s")
+    AGAIN["batch"] = lambda: b.n_steps * cfg.batch / _best(many, cfg.batch_repeats)
 
     bt = build_batch(_scenario(cfg.duration, TURBULENCE_SETS)).take(
         np.zeros(cfg.batch, dtype=np.int64))
@@ -543,25 +548,59 @@ def measure_subprocesses(cfg: Config, tmp: Path, say=_say) -> dict:
 
 # --- RotorPy ----------------------------------------------------------------------
 
-def measure_rotorpy(cfg: Config, say=_say) -> dict:
+def _peer(args: dict) -> dict:
+    _, r = _run([sys.executable, str(PEER), json.dumps(args)], dict(os.environ), timeout=3600)
+    return _last_json(r.stdout)
+
+
+def measure_rotorpy(cfg: Config, say=_say, again=None) -> dict:
+    """RotorPy's entries, each batch size in its own process.  ``again()``: the
+    kernel's quadsmc_batch measurement repeated, called before and after every
+    batch size (``quadsmc_batch_adjacent``): the machine is shared, and the
+    ratio of two speeds measured minutes apart mixes in the change of load."""
     import importlib.util
     if importlib.util.find_spec("rotorpy") is None:
         why = "RotorPy is not installed: pip install -e '.[bench]' (the optional extra)"
         return {"rotorpy_single": _skipped(why), "rotorpy_batch": _skipped(why), "versions": {}}
-    args = {"single_s": cfg.rotorpy_single_s, "batch_n": list(cfg.rotorpy_batch_ns),
-            "batch_s": cfg.rotorpy_batch_s}
     say(f"RotorPy (own process): single {cfg.rotorpy_single_s:g} s, batches of "
         f"{', '.join(map(str, cfg.rotorpy_batch_ns))} for {cfg.rotorpy_batch_s:g} s (the best "
-        f"compared) ...")
+        f"compared; quadsmc_batch timed again before and after each) ...")
     try:
-        _, r = _run([sys.executable, str(PEER), json.dumps(args)], dict(os.environ), timeout=3600)
-        out = _last_json(r.stdout)
+        out = _peer({"single_s": cfg.rotorpy_single_s, "batch_n": [],
+                     "batch_s": cfg.rotorpy_batch_s})
+        runs, adjacent = {}, {}
+        for n in cfg.rotorpy_batch_ns:
+            before = again() if again else None
+            r = _peer({"single_s": 0, "batch_n": [int(n)], "batch_s": cfg.rotorpy_batch_s})
+            after = again() if again else None
+            runs[int(n)] = r["rotorpy_batch"]
+            adjacent[int(n)] = [before, after]
+            v = runs[int(n)].get("vehicle_steps_per_s")
+            say(f"  rotorpy_batch N = {n}: " + (f"{v:.4g} vehicle-steps/s" if v else
+                                                f"skipped ({runs[int(n)].get('skipped')})")
+                + (f"; quadsmc_batch before/after {before:.4g}/{after:.4g}" if again else ""))
     except Exception as err:  # noqa: BLE001 - recorded as the reason, never a number
         why = f"the RotorPy run failed: {type(err).__name__}: {err}"
         return {"rotorpy_single": _skipped(why), "rotorpy_batch": _skipped(why), "versions": {}}
-    for k in ("rotorpy_single", "rotorpy_batch"):
-        v = out[k].get("vehicle_steps_per_s")
-        say(f"  {k}: " + (f"{v:.4g} vehicle-steps/s" if v else f"skipped ({out[k].get('skipped')})"))
+    speed = {n: r.get("vehicle_steps_per_s") or 0.0 for n, r in runs.items()}
+    best = max(speed, key=speed.get)
+    by_n = {}
+    for n, r in runs.items():
+        adj = [a for a in adjacent[n] if a]
+        by_n[str(n)] = {"vehicle_steps_per_s": r.get("vehicle_steps_per_s"),
+                        "quadsmc_batch_adjacent": adjacent[n],
+                        "quadsmc_batch_to_it_adjacent":
+                            (sum(adj) / len(adj)) / speed[n] if adj and speed[n] else None}
+    out["rotorpy_batch"] = {**runs[best], "batch_sizes_tried": sorted(runs),
+                            "best_batch_size": best,
+                            "by_batch_size": {str(n): r.get("vehicle_steps_per_s")
+                                              for n, r in runs.items()},
+                            "adjacent": by_n}
+    if not speed[best]:
+        out["rotorpy_batch"] = runs[best]          # skipped, with its reason
+    v = out["rotorpy_single"].get("vehicle_steps_per_s")
+    say("  rotorpy_single: " + (f"{v:.4g} vehicle-steps/s" if v else
+                                f"skipped ({out['rotorpy_single'].get('skipped')})"))
     return out
 
 
@@ -586,6 +625,13 @@ def ratios(res: dict) -> dict:
     out["quadsmc_single_to_c_reference"] = qs / c if qs and c else None
     rb = v("rotorpy_batch")          # rotorpy_batch is its best batch size
     out["quadsmc_batch_to_rotorpy_batch_best"] = qb / rb if qb and rb else None
+    # the same ratios with the kernel timed right before and after the peer (mean)
+    adj = [a for a in (res.get("c_reference") or {}).get("quadsmc_single_adjacent") or [] if a]
+    out["quadsmc_single_to_c_reference_adjacent"] = (
+        sum(adj) / len(adj) / c if adj and c else None)
+    rbs = res.get("rotorpy_batch") or {}
+    best = (rbs.get("adjacent") or {}).get(str(rbs.get("best_batch_size")), {})
+    out["quadsmc_batch_to_rotorpy_batch_best_adjacent"] = best.get("quadsmc_batch_to_it_adjacent")
     return out
 
 
@@ -624,11 +670,14 @@ def run(out: Path, cfg: Config = Config(), progress=_say) -> dict:
     res["solve_ivp"] = measure_solve_ivp(cfg, say)
     res["quadsmc_single"], res["quadsmc_batch"] = single, batch
     res["quadsmc_batch_turbulence"] = turb
-    peer = (measure_rotorpy(cfg, say) if cfg.rotorpy else
+    peer = (measure_rotorpy(cfg, say, AGAIN["batch"]) if cfg.rotorpy else
             {k: _skipped("not requested") for k in ("rotorpy_single", "rotorpy_batch")})
     res["rotorpy_single"], res["rotorpy_batch"] = peer["rotorpy_single"], peer["rotorpy_batch"]
     res["rotorpy_versions"] = peer.get("versions", {})
+    before = AGAIN["single"]()
     res["c_reference"] = measure_c_reference(cfg, say)
+    if res["c_reference"].get("vehicle_steps_per_s"):
+        res["c_reference"]["quadsmc_single_adjacent"] = [before, AGAIN["single"]()]
     res["gym_vector"] = measure_gym_vector(cfg, say)
     if cfg.subprocess_timings:
         with tempfile.TemporaryDirectory(prefix="quadsmc-bench-") as tmp:
@@ -720,8 +769,16 @@ def tables(res: dict) -> list:
         notes.append(f"c_reference skipped: {cr.get('skipped')}")
     rbb = res["ratios"].get("quadsmc_batch_to_rotorpy_batch_best")
     if rbb:
-        notes.append(f"rotorpy_batch best batch size {res['rotorpy_batch'].get('best_batch_size')}: "
-                     f"quadsmc_batch / rotorpy_batch_best = {rbb:.3g}")
+        by_n = res["rotorpy_batch"].get("by_batch_size") or {}
+        notes.append(f"rotorpy_batch best batch size {res['rotorpy_batch'].get('best_batch_size')} "
+                     f"(" + ", ".join(f"N = {n}: {_g(v, '{:,.0f}')}" for n, v in by_n.items())
+                     + f"): quadsmc_batch / rotorpy_batch_best = {rbb:.3g}; with quadsmc_batch "
+                     f"timed next to it: "
+                     f"{_g(res['ratios'].get('quadsmc_batch_to_rotorpy_batch_best_adjacent'))}")
+    ca = res["ratios"].get("quadsmc_single_to_c_reference_adjacent")
+    if ca:
+        notes.append(f"quadsmc_single / c_reference with quadsmc_single timed next to it: "
+                     f"{ca:.3g}")
     gv = res.get("gym_vector") or {}
     if gv.get("vehicle_steps_per_s"):
         notes.append(f"gym_vector ({gv['vehicles']} vehicles, Hover-v0, random actions): "
