@@ -8,9 +8,10 @@ threads and imports stay out of the quadsmc measurements) as
 and reads one JSON object from the last line of its stdout: the entries
 ``rotorpy_single`` and ``rotorpy_batch`` (each ``vehicle_steps_per_s`` or
 ``null`` with ``skipped``: the reason) and the versions used.  ``single_s``
-0 leaves ``rotorpy_single`` out, an empty ``batch_n`` ``rotorpy_batch``
-(``run_bench`` starts one process per batch size, the kernel timed again
-between them).
+0 leaves ``rotorpy_single`` out, an empty ``batch_n`` ``rotorpy_batch``;
+``torch_threads`` sets torch's intra-op threads (``run_bench`` starts one
+process per batch size and thread count, the kernel timed again between
+them).
 
 What runs (RotorPy's own parts, nothing re-implemented):
 
@@ -264,6 +265,9 @@ def measure(single_s: float, batch_n, batch_s: float, rate: float = RATE_HZ) -> 
 
 if __name__ == "__main__":
     args = json.loads(sys.argv[1]) if len(sys.argv) > 1 else {}
+    if args.get("torch_threads"):                 # torch's intra-op threads (default: cores)
+        import torch
+        torch.set_num_threads(int(args["torch_threads"]))
     res = measure(float(args.get("single_s", 2.0)), args.get("batch_n", [100, 1000, 10000]),
                   float(args.get("batch_s", 0.5)), float(args.get("rate", RATE_HZ)))
     print(json.dumps(res, default=str))

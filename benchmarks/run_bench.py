@@ -95,6 +95,7 @@ class Config:
     rotorpy_single_s: float = 2.0      # RotorPy single horizon [s]
     rotorpy_batch_s: float = 0.5       # RotorPy batched horizon [s]
     rotorpy_batch_ns: tuple[int, ...] = (100, 1000, 10000)   # batch sizes; the best is compared
+    rotorpy_torch_threads: tuple[int, ...] = (1, 2)   # torch's threads for each; the best counts
     repeats: int = 5                   # best-of for the fast entries
     batch_repeats: int = 2             # best-of for quadsmc_batch
     gym_n: int = 1000                  # vehicles in gym_vector
@@ -107,7 +108,7 @@ class Config:
 
 
 QUICK = Config(duration=0.2, batch=8, python_s=0.05, solve_ivp_s=0.05, rotorpy_single_s=0.02,
-               rotorpy_batch_s=0.02, rotorpy_batch_ns=(8,), gym_n=8, gym_steps=5, repeats=1, batch_repeats=1,
+               rotorpy_batch_s=0.02, rotorpy_batch_ns=(8,), rotorpy_torch_threads=(1,), gym_n=8, gym_steps=5, repeats=1, batch_repeats=1,
                run_sets=("duration=0.2",), later_runs=0, quick=True)
 
 
@@ -554,48 +555,59 @@ def _peer(args: dict) -> dict:
 
 
 def measure_rotorpy(cfg: Config, say=_say, again=None) -> dict:
-    """RotorPy's entries, each batch size in its own process.  ``again()``: the
-    kernel's quadsmc_batch measurement repeated, called before and after every
-    batch size (``quadsmc_batch_adjacent``): the machine is shared, and the
-    ratio of two speeds measured minutes apart mixes in the change of load."""
+    """RotorPy's entries, each batch size and torch thread count in its own
+    process (the fastest counts: with 2 threads, torch's many small parallel
+    regions lose much of their speed whenever another job takes a core).
+    ``again()``: the kernel's quadsmc_batch measurement repeated, called before
+    and after every RotorPy run (``quadsmc_batch_adjacent``): the machine is
+    shared, and the ratio of two speeds measured minutes apart mixes in the
+    change of load."""
     import importlib.util
     if importlib.util.find_spec("rotorpy") is None:
         why = "RotorPy is not installed: pip install -e '.[bench]' (the optional extra)"
         return {"rotorpy_single": _skipped(why), "rotorpy_batch": _skipped(why), "versions": {}}
     say(f"RotorPy (own process): single {cfg.rotorpy_single_s:g} s, batches of "
         f"{', '.join(map(str, cfg.rotorpy_batch_ns))} for {cfg.rotorpy_batch_s:g} s (the best "
-        f"compared; quadsmc_batch timed again before and after each) ...")
+        f"compared), torch threads {', '.join(map(str, cfg.rotorpy_torch_threads))}; quadsmc_batch "
+        f"timed again before and after each) ...")
     try:
         out = _peer({"single_s": cfg.rotorpy_single_s, "batch_n": [],
                      "batch_s": cfg.rotorpy_batch_s})
         runs, adjacent = {}, {}
         for n in cfg.rotorpy_batch_ns:
-            before = again() if again else None
-            r = _peer({"single_s": 0, "batch_n": [int(n)], "batch_s": cfg.rotorpy_batch_s})
-            after = again() if again else None
-            runs[int(n)] = r["rotorpy_batch"]
-            adjacent[int(n)] = [before, after]
-            v = runs[int(n)].get("vehicle_steps_per_s")
-            say(f"  rotorpy_batch N = {n}: " + (f"{v:.4g} vehicle-steps/s" if v else
-                                                f"skipped ({runs[int(n)].get('skipped')})")
-                + (f"; quadsmc_batch before/after {before:.4g}/{after:.4g}" if again else ""))
+            for th in cfg.rotorpy_torch_threads:
+                key = (int(n), int(th))
+                before = again() if again else None
+                r = _peer({"single_s": 0, "batch_n": [int(n)], "batch_s": cfg.rotorpy_batch_s,
+                           "torch_threads": int(th)})
+                after = again() if again else None
+                runs[key] = r["rotorpy_batch"]
+                adjacent[key] = [before, after]
+                v = runs[key].get("vehicle_steps_per_s")
+                say(f"  rotorpy_batch N = {n}, torch threads {th}: "
+                    + (f"{v:.4g} vehicle-steps/s" if v else
+                       f"skipped ({runs[key].get('skipped')})")
+                    + (f"; quadsmc_batch before/after {before:.4g}/{after:.4g}" if again else ""))
     except Exception as err:  # noqa: BLE001 - recorded as the reason, never a number
         why = f"the RotorPy run failed: {type(err).__name__}: {err}"
         return {"rotorpy_single": _skipped(why), "rotorpy_batch": _skipped(why), "versions": {}}
-    speed = {n: r.get("vehicle_steps_per_s") or 0.0 for n, r in runs.items()}
+    speed = {k: r.get("vehicle_steps_per_s") or 0.0 for k, r in runs.items()}
     best = max(speed, key=speed.get)
-    by_n = {}
-    for n, r in runs.items():
-        adj = [a for a in adjacent[n] if a]
-        by_n[str(n)] = {"vehicle_steps_per_s": r.get("vehicle_steps_per_s"),
-                        "quadsmc_batch_adjacent": adjacent[n],
-                        "quadsmc_batch_to_it_adjacent":
-                            (sum(adj) / len(adj)) / speed[n] if adj and speed[n] else None}
-    out["rotorpy_batch"] = {**runs[best], "batch_sizes_tried": sorted(runs),
-                            "best_batch_size": best,
-                            "by_batch_size": {str(n): r.get("vehicle_steps_per_s")
-                                              for n, r in runs.items()},
-                            "adjacent": by_n}
+    runs_of = {}
+    for k, r in runs.items():
+        adj = [a for a in adjacent[k] if a]
+        runs_of[f"{k[0]}/{k[1]}"] = {
+            "vehicle_steps_per_s": r.get("vehicle_steps_per_s"),
+            "core_loop_vehicle_steps_per_s": r.get("core_loop_vehicle_steps_per_s"),
+            "quadsmc_batch_adjacent": adjacent[k],
+            "quadsmc_batch_to_it_adjacent":
+                (sum(adj) / len(adj)) / speed[k] if adj and speed[k] else None}
+    ns = sorted({k[0] for k in runs})
+    out["rotorpy_batch"] = {
+        **runs[best], "batch_sizes_tried": ns, "best_batch_size": best[0],
+        "torch_threads_tried": sorted({k[1] for k in runs}), "best_torch_threads": best[1],
+        "by_batch_size": {str(n): max(speed[k] for k in runs if k[0] == n) or None for n in ns},
+        "runs": runs_of, "adjacent": runs_of[f"{best[0]}/{best[1]}"]}
     if not speed[best]:
         out["rotorpy_batch"] = runs[best]          # skipped, with its reason
     v = out["rotorpy_single"].get("vehicle_steps_per_s")
@@ -630,8 +642,8 @@ def ratios(res: dict) -> dict:
     out["quadsmc_single_to_c_reference_adjacent"] = (
         sum(adj) / len(adj) / c if adj and c else None)
     rbs = res.get("rotorpy_batch") or {}
-    best = (rbs.get("adjacent") or {}).get(str(rbs.get("best_batch_size")), {})
-    out["quadsmc_batch_to_rotorpy_batch_best_adjacent"] = best.get("quadsmc_batch_to_it_adjacent")
+    out["quadsmc_batch_to_rotorpy_batch_best_adjacent"] = (
+        (rbs.get("adjacent") or {}).get("quadsmc_batch_to_it_adjacent"))
     return out
 
 
@@ -770,7 +782,8 @@ def tables(res: dict) -> list:
     rbb = res["ratios"].get("quadsmc_batch_to_rotorpy_batch_best")
     if rbb:
         by_n = res["rotorpy_batch"].get("by_batch_size") or {}
-        notes.append(f"rotorpy_batch best batch size {res['rotorpy_batch'].get('best_batch_size')} "
+        notes.append(f"rotorpy_batch best batch size {res['rotorpy_batch'].get('best_batch_size')}, "
+                     f"torch threads {res['rotorpy_batch'].get('best_torch_threads')} "
                      f"(" + ", ".join(f"N = {n}: {_g(v, '{:,.0f}')}" for n, v in by_n.items())
                      + f"): quadsmc_batch / rotorpy_batch_best = {rbb:.3g}; with quadsmc_batch "
                      f"timed next to it: "
