@@ -266,8 +266,10 @@ def measure(single_s: float, batch_n, batch_s: float, rate: float = RATE_HZ) -> 
 if __name__ == "__main__":
     args = json.loads(sys.argv[1]) if len(sys.argv) > 1 else {}
     if args.get("torch_threads"):                 # torch's intra-op threads (default: cores)
-        import torch
-        torch.set_num_threads(int(args["torch_threads"]))
+        import importlib.util
+        if importlib.util.find_spec("torch") is not None:     # (missing: batch() says so)
+            import torch
+            torch.set_num_threads(int(args["torch_threads"]))
     res = measure(float(args.get("single_s", 2.0)), args.get("batch_n", [100, 1000, 10000]),
                   float(args.get("batch_s", 0.5)), float(args.get("rate", RATE_HZ)))
     print(json.dumps(res, default=str))

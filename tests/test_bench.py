@@ -102,3 +102,33 @@ def test_bench_refuses_a_file_as_output(tmp_path):
     assert r.returncode == 2
     assert "not a folder" in r.stderr
     assert f.read_text() == "x"
+
+
+@pytest.mark.slow
+def test_dask_scaling_quick(tmp_path):
+    """benchmarks/dask_scaling.py in its tiny configuration (40 cases of 0.2 s on 2
+    local workers): it runs, the cluster's sweep gives the in-process results, and
+    dask_scaling.json holds every figure the README quotes."""
+    pytest.importorskip("distributed")
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run([sys.executable, "-m", "benchmarks.dask_scaling", "--quick", "--out",
+                        str(tmp_path)], cwd=root, capture_output=True, text=True, timeout=600,
+                       check=False,
+                       env={**os.environ, "COLUMNS": "100"})
+    assert r.returncode == 0, r.stderr
+    d = json.loads((tmp_path / "dask_scaling.json").read_text())
+    assert d["workload"]["cases"] == 40 and d["workload"]["vehicle_steps"] == 40 * 200
+    assert len(d["worker_warmup_s"]) == 2
+    (rd,) = d["rounds"]
+    assert rd["results_identical"] is True
+    for k in ("kernel_in_process", "sweep_in_process", "kernel_cluster", "sweep_cluster"):
+        assert _positive(rd[k]["vehicle_steps_per_s"]), k
+    for k, v in d["best"]["ratios"].items():
+        assert _positive(v), k
+    assert _positive(d["noop"]["per_task_ms"]) and _positive(d["plan_pickled_bytes"])
+    e = d["estimate"]
+    assert e["tasks"] == -(-1_000_000 // 256)
+    assert e["total_s"] == pytest.approx(e["compute_s"] + e["task_overhead_s"] + e["scatter_s"]
+                                         + e["join_and_map_s"])
+    assert e["compute_s"] == pytest.approx(1e6 * d["sweep_chunks_cpu"]["cpu_ms_per_case"]
+                                           / 1e3 / 100)
