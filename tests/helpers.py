@@ -48,3 +48,20 @@ def random_obs(rng, angle=0.3, yaw=1.0, rate=1.0, pos=0.5, z=2.0, vel=0.5):
     obs[Z] = rng.uniform(0.0, z)
     obs[[DX, DY, DZ]] = rng.uniform(-vel, vel, 3)
     return obs
+
+
+def compiled_vs_plain(b, rel=1e-9):
+    """Fly batch ``b`` with the compiled kernel and with the plain-Python
+    reference; assert the same statuses and lengths, more than 100 finite
+    samples and logs equal to ``rel``; return (compiled, reference, the first
+    vehicle's compiled log)."""
+    import numpy as np
+    from quadsmc.sim.runner import run_batch_full
+    a, r = run_batch_full(b), run_batch_full(b, reference=True)
+    assert np.array_equal(a.status, r.status) and np.array_equal(a.n_valid, r.n_valid)
+    n = a.n_valid[0]
+    assert n > 100
+    la, lr = a.log[0, :n], r.log[0, :n]
+    assert np.all(np.isfinite(la))
+    assert np.max(np.abs(la - lr) / np.maximum(1.0, np.abs(lr))) < rel
+    return a, r, la

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from helpers import random_obs
+from helpers import compiled_vs_plain, random_obs
 from quadsmc.columns import trajectory_columns
 from quadsmc.control import CONTROLLERS, Controller
 from quadsmc.control.base import N_OUT
@@ -35,13 +35,7 @@ def scenario(spec, **extra):
 @pytest.mark.parametrize("spec", SPECS, ids=IDS)
 def test_compiled_equals_plain_python(spec, mode):
     b = build_batch(scenario(spec, mode=mode, sensor={"noise": [1e-3, 1e-3, 1e-3, 1e-3]}))
-    a, r = run_batch_full(b), run_batch_full(b, reference=True)
-    assert np.array_equal(a.status, r.status) and np.array_equal(a.n_valid, r.n_valid)
-    n = a.n_valid[0]
-    assert n > 100
-    la, lr = a.log[0, :n], r.log[0, :n]
-    assert np.all(np.isfinite(la))
-    assert np.max(np.abs(la - lr) / np.maximum(1.0, np.abs(lr))) < 1e-9
+    a, r, _ = compiled_vs_plain(b)
     for fa, fr in ((a.x, r.x), (a.cs, r.cs), (a.ss, r.ss), (a.es, r.es)):
         assert np.max(np.abs(fa - fr) / np.maximum(1.0, np.abs(fr)), initial=0.0) < 1e-9
 

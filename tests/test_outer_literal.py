@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from helpers import random_obs as _random_obs
+from helpers import compiled_vs_plain, random_obs as _random_obs
 from quadsmc.control import Controller
 from quadsmc.control.outer_loop import appendix_b_references
 from quadsmc.control.smc import ASMC, SMC
@@ -233,20 +233,13 @@ def test_literal_compiled_equals_plain_python():
     specialisation)."""
     from quadsmc.scenarios.build import build_batch
     from quadsmc.scenarios.schema import validate
-    from quadsmc.sim.runner import run_batch_full
     mild = {"x": {"amp": 0.2, "freq": 1.0}, "y": {"amp": 0.2, "freq": 1.0, "phase": 1.5707963},
             "z": {"offset": 1.0}, "psi": {"amp": 0.2, "freq": 1.0}}
     b = build_batch(validate({"duration": 0.3, "dt": 1e-3, "mode": "ideal",
                               "controller": {"name": "asmc", "outer_loop": "literal"},
                               "initial": {"z": 1.0}, "reference": mild,
                               "sensor": {"noise": [1e-3, 1e-3, 1e-3, 1e-3]}}))
-    a, r = run_batch_full(b), run_batch_full(b, reference=True)
-    assert np.array_equal(a.status, r.status) and np.array_equal(a.n_valid, r.n_valid)
-    n = a.n_valid[0]
-    assert n > 100
-    la, lr = a.log[0, :n], r.log[0, :n]
-    assert np.all(np.isfinite(la))
-    assert np.max(np.abs(la - lr) / np.maximum(1.0, np.abs(lr))) < 1e-9
+    _, _, la = compiled_vs_plain(b)
     cols = b.columns
     ix, iphr = cols.index("x"), cols.index("phi_ref")
     assert np.max(np.abs(la[1:, iphr] - la[1:, ix])) < 0.01   # roll's reference is x (noisy)
