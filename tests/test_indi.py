@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
+from quadsmc.model.dynamics import body_rates
 from quadsmc.control import indi
 from quadsmc.control.api import controller_params
 from quadsmc.errors import QuadsmcError
-from quadsmc.model.dynamics import euler_rates
 from quadsmc.params import airframe
 from quadsmc.scenarios.build import build_batch
 from quadsmc.scenarios.schema import validate
@@ -42,24 +42,6 @@ def fly(mode="ideal", reference=HOVER, duration=8.0, controller=None, **extra):
 
 # --- kinematics ---------------------------------------------------------------------
 
-def test_body_rates_invert_the_euler_rate_kinematics():
-    """body_rates is the inverse of (3.22) (dynamics.euler_rates), away from
-    theta = +-pi/2 where (3.22) is singular; and two cases by hand."""
-    rng = np.random.default_rng(3)
-    for _ in range(500):
-        phi = rng.uniform(-math.pi, math.pi)
-        theta = rng.uniform(-1.5, 1.5)
-        p, q, r = rng.uniform(-5.0, 5.0, 3)
-        dphi, dtheta, dpsi = euler_rates(phi, theta, p, q, r)
-        got = indi.body_rates(phi, theta, dphi, dtheta, dpsi)
-        np.testing.assert_allclose(got, (p, q, r), rtol=0, atol=1e-9 * (1 + abs(dpsi)))
-    # level: the body rates are the Euler-angle rates
-    assert indi.body_rates(0.0, 0.0, 0.1, 0.2, 0.3) == pytest.approx((0.1, 0.2, 0.3))
-    # nose straight up (theta = pi/2): a yaw rate is a body roll rate of the other sign
-    assert indi.body_rates(0.0, math.pi / 2, 0.0, 0.0, 1.0) == pytest.approx((-1.0, 0.0, 0.0),
-                                                                             abs=1e-15)
-
-
 def test_body_accel_is_the_time_derivative_of_body_rates():
     """Along a smooth Euler-angle motion, body_accel equals the central
     difference of body_rates (error O(h^2), h = 1e-5 s)."""
@@ -73,8 +55,8 @@ def test_body_accel_is_the_time_derivative_of_body_rates():
         (phi, theta, _), (dphi, dtheta, dpsi), (ddphi, ddtheta, ddpsi) = eta(t)
         got = indi.body_accel(phi, theta, dphi, dtheta, dpsi, ddphi, ddtheta, ddpsi)
         (a1, d1, _), (a0, d0, _) = eta(t + h), eta(t - h)
-        num = (np.array(indi.body_rates(a1[0], a1[1], *d1))
-               - np.array(indi.body_rates(a0[0], a0[1], *d0))) / (2 * h)
+        num = (np.array(body_rates(a1[0], a1[1], *d1))
+               - np.array(body_rates(a0[0], a0[1], *d0))) / (2 * h)
         np.testing.assert_allclose(got, num, rtol=0, atol=1e-6)
 
 

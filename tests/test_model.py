@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 from quadsmc.disturbance import NO_DISTURBANCE
 from quadsmc.model import (inverse_mixer, mixer, newton_euler_dynamics, observe,
                            reduced_dynamics, rotation_matrix, rotor_speeds)
+from quadsmc.model.dynamics import body_rates, euler_rates
 from quadsmc.model.rotors import clamped_speed, mix, unmix_squared
 from quadsmc.params import airframe
 from quadsmc.sim.kernel import rk4_step
@@ -315,3 +316,26 @@ def test_reduced_and_newton_euler_agree_for_small_angles():
     r2, n2 = _reduced_vs_ne(2.0)
     rel_ang2 = np.linalg.norm(r2[ang] - n2[ang]) / np.linalg.norm(r2[ang])
     assert 1.6 < rel_ang2 / rel_ang < 2.4
+
+
+def test_body_rates_invert_the_euler_rate_kinematics():
+    """model.dynamics.body_rates is the inverse of (3.22) (euler_rates), away
+    from theta = +-pi/2 where (3.22) is singular; and two cases by hand."""
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        phi = rng.uniform(-math.pi, math.pi)
+        theta = rng.uniform(-1.5, 1.5)
+        p, q, r = rng.uniform(-5.0, 5.0, 3)
+        dphi, dtheta, dpsi = euler_rates(phi, theta, p, q, r)
+        got = body_rates(phi, theta, dphi, dtheta, dpsi)
+        np.testing.assert_allclose(got, (p, q, r), rtol=0, atol=1e-9 * (1 + abs(dpsi)))
+    for _ in range(200):                     # moderate angles: to 1e-11
+        phi, theta = rng.uniform(-1.2, 1.2, 2)
+        p, q, r = rng.uniform(-5, 5, 3)
+        back = body_rates(phi, theta, *euler_rates(phi, theta, p, q, r))
+        np.testing.assert_allclose(back, (p, q, r), rtol=0, atol=1e-11)
+    # level: the body rates are the Euler-angle rates
+    assert body_rates(0.0, 0.0, 0.1, 0.2, 0.3) == pytest.approx((0.1, 0.2, 0.3))
+    # nose straight up (theta = pi/2): a yaw rate is a body roll rate of the other sign
+    assert body_rates(0.0, math.pi / 2, 0.0, 0.0, 1.0) == pytest.approx((-1.0, 0.0, 0.0),
+                                                                          abs=1e-15)

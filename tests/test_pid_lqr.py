@@ -14,7 +14,7 @@ import pytest
 
 from quadsmc.control import CONTROLLERS, Controller
 from quadsmc.control import lqr, pid
-from quadsmc.model.dynamics import (euler_rates, newton_euler_dynamics, observe,
+from quadsmc.model.dynamics import (body_rates, newton_euler_dynamics, observe,
                                     reduced_dynamics, rotation_matrix)
 from quadsmc.params import airframe
 from quadsmc.reference import Reference
@@ -41,17 +41,6 @@ def ideal(controller: dict, **extra):
 
 # --- kinematics -----------------------------------------------------------------------
 
-def test_body_rates_invert_the_euler_rate_kinematics():
-    """body_rates_from_euler is the inverse of dynamics.euler_rates (3.22)."""
-    rng = np.random.default_rng(3)
-    for _ in range(200):
-        phi, theta = rng.uniform(-1.2, 1.2, 2)
-        p, q, r = rng.uniform(-5, 5, 3)
-        dphi, dth, dpsi = euler_rates(phi, theta, p, q, r)
-        back = pid.body_rates_from_euler(phi, theta, dphi, dth, dpsi)
-        np.testing.assert_allclose(back, (p, q, r), rtol=0, atol=1e-11)
-
-
 def test_body_rates_are_those_of_the_rotation_matrix():
     """[omega]_x = R^T dR/dt along a trajectory of ZYX angles, R of (3.23) by a
     central difference: the body rates of the helper, to 1e-8."""
@@ -69,7 +58,7 @@ def test_body_rates_are_those_of_the_rotation_matrix():
         assert np.max(np.abs(W + W.T)) < 1e-8          # skew-symmetric
         omega = (W[2, 1], W[0, 2], W[1, 0])
         phi, theta, _ = angles(t)
-        got = pid.body_rates_from_euler(phi, theta, *rates(t))
+        got = body_rates(phi, theta, *rates(t))
         np.testing.assert_allclose(got, omega, rtol=0, atol=1e-8)
 
 
@@ -158,7 +147,7 @@ def _ne_state(xm):
     x = np.zeros(NX)
     phi, theta, psi = xm[PHI], xm[THETA], xm[PSI]
     x[NE_PHI], x[NE_THETA], x[NE_PSI] = phi, theta, psi
-    x[NE_P], x[NE_Q], x[NE_R] = pid.body_rates_from_euler(phi, theta, xm[DPHI], xm[DTHETA],
+    x[NE_P], x[NE_Q], x[NE_R] = body_rates(phi, theta, xm[DPHI], xm[DTHETA],
                                                           xm[DPSI])
     x[NE_X], x[NE_Y], x[NE_Z] = xm[X], xm[Y], xm[Z]
     x[NE_U:NE_W + 1] = rotation_matrix(phi, theta, psi).T @ np.array([xm[DX], xm[DY], xm[DZ]])

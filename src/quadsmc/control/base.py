@@ -99,6 +99,26 @@ class PresetGainsParams(BaseModel):
         return {"adaptive_law": None, "switching": None}
 
 
+class FilteredTiltParams(PresetGainsParams):
+    """:class:`PresetGainsParams` with the command filter of the desired
+    attitude and the tilt limits of a thrust-vector outer loop (pd, indi)."""
+
+    filter_wn: float = Field(30.0, gt=0, allow_inf_nan=False,
+                             description="command filter natural frequency [rad/s]")
+    filter_zeta: float = Field(1.0, gt=0, allow_inf_nan=False,
+                               description="command filter damping [-]")
+    tilt_max: float = Field(0.6, gt=0, lt=math.pi / 2,
+                            description="desired roll/pitch limit [rad]")
+    thrust_tilt: bool = Field(False, description="bound the vertical demand below and cap "
+                                                 "the tilt to the thrust the rotors have")
+
+
+def critical_gains(wn: dict[str, float]) -> dict[str, dict[str, float]]:
+    """kp = wn^2, kd = 2 wn per channel: each loop a critically damped double
+    pole at -wn (a preset of :class:`PresetGainsParams`)."""
+    return {"kp": {c: w * w for c, w in wn.items()}, "kd": {c: 2.0 * w for c, w in wn.items()}}
+
+
 def step_signature(t, dtc, meas, Om, dhat, sat, R, C, cs, out):
     """The contract of ``ControllerSpec.step`` (documentation only).
 

@@ -18,7 +18,7 @@ What this controller does at each update k (period h = dtc):
 
 1. Body rates from the measured Euler angles and Euler-angle rates (the
    observation of thesis order (3.34)): the inverse of (3.22),
-   :func:`body_rates` (ZYX: p = phi' - s_theta psi',
+   :func:`quadsmc.model.dynamics.body_rates` (ZYX: p = phi' - s_theta psi',
    q = c_phi theta' + s_phi c_theta psi', r = -s_phi theta' + c_phi c_theta psi').
 2. Angular acceleration estimate: the difference (Omega_k - Omega_{k-1}) / h,
    the mean acceleration over the last period, through a second-order
@@ -88,6 +88,7 @@ import numpy as np
 from pydantic import Field
 
 from ..jit import Layout, jitable
+from ..model.dynamics import body_rates
 from ..model.rotors import clamped_speed, unmix_squared
 from ..params import (
     A_B,
@@ -126,7 +127,7 @@ from ..state import (
     Z,
 )
 from .base import (N_OUT, OUT_PHI_REF, OUT_THETA_REF, ControllerSpec,
-                   PresetGainsParams)
+                   FilteredTiltParams, critical_gains)
 from .outer_loop import filter_accel, filter_advance, thrust_and_attitude
 
 # --- layouts ------------------------------------------------------------------------
@@ -181,11 +182,6 @@ I_ALPHA, I_TAU, I_DTAU, I_AX, I_AY, I_AZ = INFO.starts(
 # --- parameters ---------------------------------------------------------------------
 
 
-def _critical(wn: dict[str, float]) -> dict[str, dict[str, float]]:
-    """kp = wn^2, kd = 2 wn per channel: each loop a critically damped double pole."""
-    return {"kp": {c: w * w for c, w in wn.items()}, "kd": {c: 2.0 * w for c, w in wn.items()}}
-
-
 #: gain presets (per channel, order of state.CHANNELS)
 PRESETS: dict[str, dict[str, dict[str, float]]] = {
     # With a synchronised, correct actuator model the loop from the virtual
@@ -194,12 +190,12 @@ PRESETS: dict[str, dict[str, dict[str, float]]] = {
     # unmodelled terms: the same critically damped bandwidths (attitude
     # 16 rad/s, yaw 8, z 3, x/y 2 rad/s; the reasoning of pd's preset), so
     # that pd and indi differ only in the increment.
-    "indi-critical": _critical({"phi": 16.0, "theta": 16.0, "psi": 8.0,
+    "indi-critical": critical_gains({"phi": 16.0, "theta": 16.0, "psi": 8.0,
                                 "z": 3.0, "x": 2.0, "y": 2.0}),
 }
 
 
-class INDIParams(PresetGainsParams):
+class INDIParams(FilteredTiltParams):
     """INDI attitude loop under the cascaded position PD: a gain preset with
     per-channel overrides, the angular-acceleration filter, the actuator model
     the controller believes, the command filter and the tilt limits."""
@@ -207,10 +203,6 @@ class INDIParams(PresetGainsParams):
     PRESETS: ClassVar[dict[str, dict[str, dict[str, float]]]] = PRESETS
     name: Literal["indi"] = "indi"
     gains: Literal["indi-critical"] = Field("indi-critical", description="gain preset")
-    filter_wn: float = Field(30.0, gt=0, allow_inf_nan=False,
-                             description="command filter natural frequency [rad/s]")
-    filter_zeta: float = Field(1.0, gt=0, allow_inf_nan=False,
-                               description="command filter damping [-]")
     lpf_wn: float = Field(50.0, gt=0, le=1000.0, allow_inf_nan=False,
                           description="natural frequency (cutoff) of the second-order "
                                       "low-pass on the angular acceleration and the modelled "
@@ -234,10 +226,6 @@ class INDIParams(PresetGainsParams):
                                                 "motor_tau; 0 in ideal mode)")
     incremental: bool = Field(True, description="add the increment: tau0 + J (nu - a0); "
                                                 "false: J nu (no disturbance rejection)")
-    tilt_max: float = Field(0.6, gt=0, lt=math.pi / 2,
-                            description="desired roll/pitch limit [rad]")
-    thrust_tilt: bool = Field(False, description="bound the vertical demand below and cap "
-                                                 "the tilt to the thrust the rotors have")
 
 
 def pack(p: INDIParams, model: Airframe) -> np.ndarray:
@@ -274,21 +262,10 @@ def pack(p: INDIParams, model: Airframe) -> np.ndarray:
 # --- jitable helpers ----------------------------------------------------------------
 
 @jitable
-def body_rates(phi, theta, dphi, dtheta, dpsi):
-    """Body rates (p, q, r) [rad/s] from ZYX Euler angles and their rates: the
-    inverse of (3.22), Omega = W(phi, theta) (phi', theta', psi')."""
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    return (dphi - sth * dpsi,
-            cphi * dtheta + sphi * cth * dpsi,
-            -sphi * dtheta + cphi * cth * dpsi)
-
-
-@jitable
 def body_accel(phi, theta, dphi, dtheta, dpsi, ddphi, ddtheta, ddpsi):
     """Body angular acceleration (p', q', r') [rad/s^2] of the Euler-angle
     motion (angles, rates, accelerations): the time derivative of
-    :func:`body_rates`, W eta'' + W' eta'."""
+    :func:`quadsmc.model.dynamics.body_rates`, W eta'' + W' eta'."""
     cphi, sphi = math.cos(phi), math.sin(phi)
     cth, sth = math.cos(theta), math.sin(theta)
     dp = ddphi - sth * ddpsi - cth * dtheta * dpsi

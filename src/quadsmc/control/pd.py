@@ -22,7 +22,6 @@ estimator's ``dhat`` is not used.
 
 from __future__ import annotations
 
-import math
 from typing import ClassVar, Literal
 
 import numpy as np
@@ -34,7 +33,7 @@ from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
 from ..state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, CHANNELS, DPHI, DPSI,
                      DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z)
 from .base import (N_OUT, OUT_PHI_REF, OUT_THETA_REF, ControllerSpec,
-                   PresetGainsParams)
+                   FilteredTiltParams, critical_gains)
 from .outer_loop import filter_accel, filter_advance, thrust_and_attitude
 
 # --- layouts: declared once, offsets derived by name -------------------------------
@@ -63,11 +62,6 @@ I_AX, I_AY, I_AZ = INFO.starts("ax_cmd", "ay_cmd", "az_cmd")
 # --- parameters ---------------------------------------------------------------------
 
 
-def _critical(wn: dict[str, float]) -> dict[str, dict[str, float]]:
-    """kp = wn^2, kd = 2 wn per channel: each loop a critically damped double pole."""
-    return {"kp": {c: w * w for c, w in wn.items()}, "kd": {c: 2.0 * w for c, w in wn.items()}}
-
-
 #: gain presets (per channel, order of state.CHANNELS)
 PRESETS: dict[str, dict[str, dict[str, float]]] = {
     # Critically damped loops (kp = wn^2, kd = 2 wn), bandwidths chosen for a
@@ -77,27 +71,19 @@ PRESETS: dict[str, dict[str, dict[str, float]]] = {
     # ~35 deg of phase margin; yaw (weak drag-torque authority) 8 rad/s; the
     # position loop, which must sit well below the attitude loop and the 30
     # rad/s command filter, 2 rad/s horizontally and 3 rad/s in z.
-    "pd-critical": _critical({"phi": 16.0, "theta": 16.0, "psi": 8.0,
+    "pd-critical": critical_gains({"phi": 16.0, "theta": 16.0, "psi": 8.0,
                               "z": 3.0, "x": 2.0, "y": 2.0}),
 }
 
 
 
-class PDParams(PresetGainsParams):
+class PDParams(FilteredTiltParams):
     """Cascaded PD: a gain preset plus per-channel overrides, the airframe the
     controller believes, the command filter and the tilt limits."""
 
     PRESETS: ClassVar[dict[str, dict[str, dict[str, float]]]] = PRESETS
     name: Literal["pd"] = "pd"
     gains: Literal["pd-critical"] = Field("pd-critical", description="gain preset")
-    filter_wn: float = Field(30.0, gt=0, allow_inf_nan=False,
-                             description="command filter natural frequency [rad/s]")
-    filter_zeta: float = Field(1.0, gt=0, allow_inf_nan=False,
-                               description="command filter damping [-]")
-    tilt_max: float = Field(0.6, gt=0, lt=math.pi / 2,
-                            description="desired roll/pitch limit [rad]")
-    thrust_tilt: bool = Field(False, description="bound the vertical demand below and cap "
-                                                 "the tilt to the thrust the rotors have")
 
 
 def pack(p: PDParams, model: Airframe) -> np.ndarray:

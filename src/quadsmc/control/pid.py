@@ -32,7 +32,7 @@ horizontal loop at a sixth of the gain).
 
 Attitude P on the Euler angles, the yaw reference rate as feed-forward, then
 the ZYX kinematics from Euler-angle rates to body rates
-(:func:`body_rates_from_euler`, the inverse of (3.22)) and a rate limit::
+(:func:`quadsmc.model.dynamics.body_rates`, the inverse of (3.22)) and a rate limit::
 
     (dphi_sp, dtheta_sp, dpsi_sp) = (kp_phi (phi_d - phi), kp_theta (theta_d - theta),
                                      dpsi_r + kp_psi (psi_r - psi))
@@ -74,6 +74,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from ..jit import Layout, jitable
+from ..model.dynamics import body_rates
 from ..params import A_B, A_G, A_IXX, A_IYY, A_IZZ, A_M, A_WMAX, N_AIRFRAME, Airframe
 from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
 from ..state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, CHANNELS, DPHI, DPSI,
@@ -261,33 +262,6 @@ def pack(p: PIDParams, model: Airframe) -> np.ndarray:
     return C
 
 
-# --- kinematics ---------------------------------------------------------------------
-
-@jitable
-def body_rates_from_euler(phi, theta, dphi, dtheta, dpsi):
-    """Body rates (p, q, r) from ZYX Euler-angle rates, the inverse of (3.22).
-
-    Parameters
-    ----------
-    phi, theta : float
-        Roll and pitch [rad].
-    dphi, dtheta, dpsi : float
-        Euler-angle rates [rad/s].
-
-    Returns
-    -------
-    (p, q, r) : tuple of float
-        Body-frame angular velocity [rad/s], omega = W(phi, theta) (dphi,
-        dtheta, dpsi) with W = [[1, 0, -s_theta], [0, c_phi, s_phi c_theta],
-        [0, -s_phi, c_phi c_theta]].
-    """
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    return (dphi - sth * dpsi,
-            cphi * dtheta + sphi * cth * dpsi,
-            -sphi * dtheta + cphi * cth * dpsi)
-
-
 # --- the step -----------------------------------------------------------------------
 
 @jitable
@@ -334,7 +308,7 @@ def step(t, dtc, meas, Om, dhat, sat, R, C, cs, out):
     zr, dzr, ddzr = ref_eval(R, REF_Z, t)
     psr, dpsr, _ = ref_eval(R, REF_PSI, t)
     phi, theta, psi = meas[PHI], meas[THETA], meas[PSI]
-    p, q, r = body_rates_from_euler(phi, theta, meas[DPHI], meas[DTHETA], meas[DPSI])
+    p, q, r = body_rates(phi, theta, meas[DPHI], meas[DTHETA], meas[DPSI])
     vx, vy, vz = meas[DX], meas[DY], meas[DZ]
     if cs[S_STARTED] == 0.0:
         # the D terms start from the first measurement, at rest
@@ -384,7 +358,7 @@ def step(t, dtc, meas, Om, dhat, sat, R, C, cs, out):
     dph_sp = C[C_KP + CH_PHI] * (phi_d - phi)
     dth_sp = C[C_KP + CH_THETA] * (theta_d - theta)
     dps_sp = dpsr + C[C_KP + CH_PSI] * (psr - psi)
-    p_sp, q_sp, r_sp = body_rates_from_euler(phi, theta, dph_sp, dth_sp, dps_sp)
+    p_sp, q_sp, r_sp = body_rates(phi, theta, dph_sp, dth_sp, dps_sp)
     rm, ym = C[C_RATE_MAX], C[C_YAW_RATE_MAX]
     p_sp, q_sp, r_sp = clamp(p_sp, -rm, rm), clamp(q_sp, -rm, rm), clamp(r_sp, -ym, ym)
     # body-rate PID, D on the measured rate, through the inertia believed

@@ -15,7 +15,7 @@ The measured body rates come from the measured Euler angles and rates by the
 ZYX kinematics, w = W(phi, theta) (dphi, dtheta, dpsi) with
 W = [[1, 0, -s_theta], [0, c_phi, s_phi c_theta], [0, -s_phi, c_phi c_theta]]
 (the inverse of (3.22); e.g. Stevens, Lewis & Johnson, "Aircraft control and
-simulation", the Euler kinematical equations): :func:`.pid.body_rates_from_euler`.
+simulation", the Euler kinematical equations): :func:`quadsmc.model.dynamics.body_rates`.
 Then, with J = diag(Ixx, Iyy, Izz) and Im the rotor inertia the controller
 believes, Omega the net rotor speed::
 
@@ -51,10 +51,10 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from ..jit import Layout, jitable
+from ..model.dynamics import body_rates
 from ..params import A_IM, A_IXX, A_IYY, A_IZZ, N_AIRFRAME, Airframe
 from ..state import DPHI, DPSI, DTHETA, PHI, THETA
 from .base import OUT_PHI_REF, OUT_THETA_REF, ControllerSpec
-from .pid import body_rates_from_euler
 
 PARAMS = Layout(("airframe", N_AIRFRAME), ("cmd", ("thrust", "p", "q", "r")),
                 ("k_rate", ("p", "q", "r")))
@@ -110,7 +110,7 @@ def pack(p: RatesParams, model: Airframe) -> np.ndarray:
 @jitable
 def step(t, dtc, meas, Om, dhat, sat, R, C, cs, out):
     phi, theta = meas[PHI], meas[THETA]
-    p, q, r = body_rates_from_euler(phi, theta, meas[DPHI], meas[DTHETA], meas[DPSI])
+    p, q, r = body_rates(phi, theta, meas[DPHI], meas[DTHETA], meas[DPSI])
     Ixx, Iyy, Izz, Im = C[A_IXX], C[A_IYY], C[A_IZZ], C[A_IM]
     # J k (w_d - w) + w x J w + the rotor gyroscopic term's cancellation
     out[0] = C[C_CMD]

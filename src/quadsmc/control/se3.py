@@ -67,6 +67,7 @@ import numpy as np
 from pydantic import Field
 
 from ..jit import Layout, jitable
+from ..model.dynamics import body_rates_trig
 from ..params import A_G, A_IXX, A_IYY, A_IZZ, A_M, N_AIRFRAME, Airframe
 from ..reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval, ref_jerk
 from ..state import (CH_PHI, CH_PSI, CH_THETA, CH_X, CH_Y, CH_Z, CHANNELS, DPHI, DPSI,
@@ -261,9 +262,7 @@ def step(t, dtc, meas, Om, dhat, sat, R, C, cs, out):
     R21, R22, R23 = cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps
     R31, R32, R33 = -sth, sph * cth, cph * cth
     dph, dth, dps = meas[DPHI], meas[DTHETA], meas[DPSI]
-    wp = dph - sth * dps
-    wq = cph * dth + sph * cth * dps
-    wr = -sph * dth + cph * cth * dps
+    wp, wq, wr = body_rates_trig(cph, sph, cth, sth, dph, dth, dps)
     # thrust along the current body z axis
     f = F1 * R13 + F2 * R23 + F3 * R33
     D11, D12, D13, D21, D22, D23, D31, D32, D33, nF, _ = desired_frame(F1, F2, F3, psr)

@@ -70,7 +70,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from ..errors import QuadsmcError
 from ..jit import Layout, jitable
-from ..model.dynamics import attitude_drift
+from ..model.dynamics import attitude_drift, body_rates_trig
 from ..model.rotors import clamped_speed, mix, unmix_squared
 from ..sim.actuator import ALLOC_AIRMODE, ALLOC_CODES, ALLOC_PRIORITY, allocate_priority
 from ..params import (A_B, A_D, A_G, A_IM, A_IXX, A_IYY, A_IZZ, A_L, A_M, A_WMAX,
@@ -250,14 +250,20 @@ def applied_inputs_mean(out_prev, E, es, dtc):
 
 
 @jitable
+def net_speed(es):
+    """The net rotor speed Omega = -w1 + w2 - w3 + w4 of the lag states at the
+    end of the last period."""
+    return -es[S_W] + es[S_W + 1] - es[S_W + 2] + es[S_W + 3]
+
+
+@jitable
 def model_rates(body, meas, cphi, sphi, cth, sth):
     """The rotation model's rates from the measured Euler-angle rates: the
     body rates (p, q, r) (inverse of 3.22) with ``body``, else the Euler-angle
     rates themselves."""
     dphi, dth, dpsi = meas[DPHI], meas[DTHETA], meas[DPSI]
     if body:
-        return (dphi - sth * dpsi, cphi * dth + sphi * cth * dpsi,
-                -sphi * dth + cphi * cth * dpsi)
+        return body_rates_trig(cphi, sphi, cth, sth, dphi, dth, dpsi)
     return dphi, dth, dpsi
 
 
@@ -278,10 +284,11 @@ def estimate_dob(t, dtc, meas, out_prev, E, es, dhat):
         es[S_AIR] = 0.0
         es[S_STARTED] = 1.0
     else:
-        om0 = -es[S_W] + es[S_W + 1] - es[S_W + 2] + es[S_W + 3]
+        react = E[E_REACT] > 0.0
+        om0 = net_speed(es) if react else 0.0
         u1, u2, u3, u4, Om = applied_inputs_mean(out_prev, E, es, dtc)
-        if E[E_REACT] > 0.0:   # Im dOmega/dt over the period, of the lagged speeds
-            u4 += E[A_IM] * (-es[S_W] + es[S_W + 1] - es[S_W + 2] + es[S_W + 3] - om0) / dtc
+        if react:   # Im dOmega/dt over the period, of the lagged speeds
+            u4 += E[A_IM] * (net_speed(es) - om0) / dtc
         Ixx, Iyy, Izz = E[A_IXX], E[A_IYY], E[A_IZZ]
         # (3.26)-(3.28) in the Euler-angle rates, or (3.18) in the body rates:
         # the same gyroscopic terms

@@ -115,6 +115,23 @@ def rotation_trig(cphi, sphi, cth, sth, cpsi, spsi):
 
 
 @jitable
+def body_rates(phi, theta, dphi, dtheta, dpsi):
+    """Body rates (p, q, r) from ZYX Euler-angle rates, the inverse of (3.22):
+    omega = W (phi', theta', psi'), W = [[1, 0, -s_theta], [0, c_phi,
+    s_phi c_theta], [0, -s_phi, c_phi c_theta]]."""
+    return body_rates_trig(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                           dphi, dtheta, dpsi)
+
+
+@jitable
+def body_rates_trig(cphi, sphi, cth, sth, dphi, dtheta, dpsi):
+    """:func:`body_rates` from the cosines and sines of the angles."""
+    return (dphi - sth * dpsi,
+            cphi * dtheta + sphi * cth * dpsi,
+            -sphi * dtheta + cphi * cth * dpsi)
+
+
+@jitable
 def euler_rates(phi, theta, p, q, r):
     """Euler-angle rates from body rates, (3.22)."""
     return euler_rates_trig(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),

@@ -35,19 +35,19 @@ CLAIMS_CFG = "physical-claims"
 CLAIMS_SCENARIOS = {"thesis-nominal": "claims-nominal", "thesis-wind": "claims-wind",
                     "thesis-mass": "claims-mass", "thesis-smc-nominal": "physical-smc-nominal",
                     "thesis-smc-wind": "physical-smc-wind"}
-#: the columns beyond the two modes: column -> the physical-mode scenario
-#: flown for each thesis scenario (one not named: the thesis scenario itself)
-COLUMNS = {NEW: PHYSICAL_ASMC, CLAIMS_CFG: CLAIMS_SCENARIOS}
-#: further claims-table columns: name -> (mode, --set overrides, the thesis
-#: scenarios run with them); the column's other thesis scenarios (the open
-#: loop, which no override touches) are the mode's own runs
-EXTRA_COLUMNS: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
+#: the claims-table columns beyond the two modes: name -> (mode, --set
+#: overrides, {thesis scenario: the scenario flown in its place}); a thesis
+#: scenario not named is the mode's own run (the open loop).  Runs with
+#: overrides are kept under the column's name, the others under the mode.
+COLUMNS: dict[str, tuple[str, tuple[str, ...], dict[str, str]]] = {
+    NEW: ("physical", (), PHYSICAL_ASMC),
+    CLAIMS_CFG: ("physical", (), CLAIMS_SCENARIOS),
     # Appendix B's literal outer loop (docs/thesis-notes.md row 10)
     "ideal-literal": ("ideal", ('controller.outer_loop="literal"',),
-                      ("thesis-nominal", "thesis-wind", "thesis-mass", "thesis-smc-nominal",
-                       "thesis-smc-wind")),
+                      {s: s for s in ("thesis-nominal", "thesis-wind", "thesis-mass",
+                                      "thesis-smc-nominal", "thesis-smc-wind")}),
 }
-CLAIM_MODES = MODES + tuple(COLUMNS) + tuple(EXTRA_COLUMNS)
+CLAIM_MODES = MODES + tuple(COLUMNS)
 QUICK_DURATION = 1.0
 MODE_NOTES = {
     "ideal": "the thesis's conditions: reduced model, U applied as commanded, thesis gains "
@@ -72,13 +72,13 @@ MODE_NOTES = {
 def _jobs(scenarios, modes):
     """(scenario, results key, mode, extra --set overrides) of every run."""
     jobs = [(s, m, m, ()) for s in scenarios for m in modes]
-    if "physical" in modes:
-        for col in COLUMNS.values():
-            jobs += [(col[s], "physical", "physical", ()) for s in scenarios
-                     if s in col and (col[s], "physical", "physical", ()) not in jobs]
-    for col, (mode, over, scens) in EXTRA_COLUMNS.items():
-        if mode in modes:
-            jobs += [(s, col, mode, over) for s in scenarios if s in scens]
+    for col, (mode, over, flown) in COLUMNS.items():
+        if mode not in modes:
+            continue
+        key = col if over else mode
+        for s in scenarios:
+            if s in flown and (job := (flown[s], key, mode, over)) not in jobs:
+                jobs.append(job)
     return jobs
 
 
@@ -96,7 +96,7 @@ def check_memory(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES,
 
 def run_all(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES, progress=None):
     """results[scenario][mode] -> list of SimResult (and results[scenario][column]
-    for the runs of :data:`EXTRA_COLUMNS`)."""
+    for the runs of a :data:`COLUMNS` entry with overrides)."""
     results: dict[str, dict[str, list]] = {}
     sets = [f"duration={QUICK_DURATION}"] if quick else []
     jobs = _jobs(scenarios, modes)
@@ -114,20 +114,16 @@ def run_all(quick: bool = False, scenarios=THESIS_SCENARIOS, modes=MODES, progre
 def claim_view(results) -> dict:
     """results keyed by thesis scenario with a column per entry of
     :data:`COLUMNS` (the physical-flight ASMC's scenarios, the claims
-    configuration's; the thesis open-loop runs in physical mode where a column
-    names no scenario) and per entry of :data:`EXTRA_COLUMNS` (their own runs,
-    the mode's for the scenarios they do not override)."""
+    configuration's, Appendix B's literal reading; for a thesis scenario a
+    column does not name, the mode's own run)."""
     view = {}
     for scen in THESIS_SCENARIOS:
         by_mode = dict(results.get(scen, {}))
-        for name, col in COLUMNS.items():
-            rs = results.get(col.get(scen, scen), {}).get("physical")
+        for name, (mode, over, flown) in COLUMNS.items():
+            key = name if over and scen in flown else mode
+            rs = results.get(flown.get(scen, scen), {}).get(key)
             if rs is not None:
                 by_mode[name] = rs
-        for col, (mode, _, scens) in EXTRA_COLUMNS.items():
-            rs = by_mode.get(col if scen in scens else mode)
-            if rs is not None:
-                by_mode[col] = rs
         view[scen] = by_mode
     return view
 
