@@ -125,4 +125,9 @@ def test_prefilter_table_packs_per_channel_and_one_number_packs_all():
     assert isinstance(OPTION_PRESETS["claims"]["prefilter"], dict)
     with pytest.raises(ValueError, match="z"):
         Prefilter(xy=1.0, z=-1.0, psi=1.0)
+    # a bad table names its entry, a bad rate the rate (not the other form)
+    with pytest.raises(ValueError, match=r"prefilter\.table\.xy\n.*greater than 0"):
+        DobASMC(prefilter={"xy": -1.0, "z": 1.0, "psi": 1.0})
+    with pytest.raises(ValueError, match=r"prefilter\.rate\n.*greater than 0"):
+        DobASMC(prefilter=-2.0)
     assert math.isfinite(float(np.sum(c)))

@@ -12,7 +12,8 @@ import math
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator,
+                      model_validator)
 
 from ..base import ChannelGains
 from ...params import Airframe, GAIN_PRESETS, gains as resolve_gains
@@ -114,7 +115,9 @@ class SlidingModeParams(BaseModel):
     tilt_max: float = Field(1.2, gt=0, lt=math.pi / 2, description="desired tilt limit [rad]")
     options: Literal["physical", "claims"] | None = Field(None, description="named option "
                                                                            "preset")
-    prefilter: PosF | Prefilter | None = Field(
+    prefilter: Annotated[Annotated[PosF, Tag("rate")] | Annotated[Prefilter, Tag("table")],
+                         Discriminator(lambda v: "table" if isinstance(v, dict | Prefilter)
+                                       else "rate")] | None = Field(
         None, description="initial-error prefilter rate [rad/s]: one for x, y, z, psi, or a "
                           "table {xy, z, psi}")
     liftoff: Liftoff | None = None
