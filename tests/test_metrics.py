@@ -261,3 +261,35 @@ def test_validation_u():
         M.chattering_index([0.0, 1.0, 2.0], [1.0, 2.0])
     with pytest.raises(ValueError, match=r"^u\b"):
         M.channel_metrics([0.0, 1.0], [0.0, 1.0], 1.0, u=[1.0, 2.0, 3.0])
+
+
+# ------------------------------------------------------- a block of flights
+def test_block_rows_are_bit_identical_to_flights_alone():
+    """flight_metrics_rows on a block (here column-major, with a NaN flight,
+    a step channel and windows that start mid-way) gives each row exactly
+    what flight_metrics gives that flight alone: numpy's pairwise sums depend
+    on the layout, so a block reduced the wrong way differs in the last bits."""
+    import pandas as pd
+
+    rng = np.random.default_rng(7)
+    k, n = 9, 1003
+    t = np.cumsum(rng.uniform(0.5e-2, 1.5e-2, n))
+    cols = {c for spec in M.FLIGHT_CHANNELS.values() for c in spec if c}
+    block = {c: rng.standard_normal((k, n)) * 10 ** rng.uniform(-3, 3) for c in cols}
+    block["z_ref"][:] = 1.0                                   # a step channel
+    block["z"] = 1.0 - np.exp(-t / rng.uniform(0.2, 2.0, (k, 1))) + 1e-3 * block["z"]
+    block["phi"][3, 500] = np.nan
+    fortran = {c: np.asfortranarray(v) for c, v in block.items()}
+    rows = M.flight_metrics_rows(t, fortran, band=0.02, t_from=2.3)
+    n_checked = 0
+    for i in range(k):
+        alone = M.flight_metrics(pd.DataFrame({"t": t, **{c: v[i] for c, v in block.items()}}),
+                                 band=0.02, t_from=2.3)
+        for ch, m in alone.items():
+            for key, v in m.items():
+                r = rows[ch][key][i]
+                assert (np.isnan(v) and np.isnan(r)) or v == r, (i, ch, key, v, r)
+                n_checked += not np.isnan(v)
+    assert n_checked > 9 * 40
+    assert np.isfinite(rows["z"]["settling_time"]).all()     # the step channel was judged
+    assert np.isnan(rows["phi"]["rmse"][3]) and np.isfinite(rows["phi"]["rmse"][2])

@@ -276,3 +276,48 @@ def test_map_scale_is_log_or_clipped_and_failed_cells_are_marked(tmp_path, monke
     labels = " ".join(t.get_text() for ax in fig.axes if ax.get_legend()
                       for t in ax.get_legend().get_texts())
     assert "grounded" in labels and "diverged" in labels
+
+
+# --- the chunk's status and metrics, computed a block at a time ------------------
+
+def _same(a: float, b: float) -> bool:
+    return (np.isnan(a) and np.isnan(b)) or a == b
+
+
+def test_chunk_figures_are_those_of_each_flight_alone():
+    """run_chunk judges blocks of cases at once (flight_status_rows,
+    flight_metrics_rows); each case's status and every metric must be
+    bit-identical to its flight's table judged alone (flight_status,
+    flight_metrics), here with flights of several lengths (two leave the
+    envelope after the metrics window opens, one before it) and statuses."""
+    from quadsmc.metrics import flight_metrics
+    from quadsmc.params import AIRFRAME_FIELDS, Airframe
+    from quadsmc.sim.layout import STATUS_NAMES
+    from quadsmc.sim.runner import run_batch
+    from quadsmc.status import flight_status
+    from quadsmc.studies.sweep import chunk_batch, run_chunk
+
+    plan = plan_sweep("thesis-nominal", grid=["mass=0.1,0.5,3", "wind=-40,0,10"],
+                      sets=["envelope.max_pos=1.5", "duration=8"])
+    idx = np.arange(len(plan))
+    got = run_chunk(plan, idx)
+    b = chunk_batch(plan, idx)
+    rows, status, n_valid = run_batch(b, log=True)
+    lengths = set(int(n) for n in n_valid)
+    assert len(lengths) >= 3, lengths            # the blocks differ in length
+    assert {"finished", "left-envelope"} <= set(got["status"])
+    metric_cols = [c for c in got.columns if c.split("_", 1)[0] in
+                   ("x", "y", "z", "phi", "theta", "psi") and c not in ("x", "y", "z")]
+    assert len(metric_cols) == 6 * 8 + 4 * 2       # 8 a channel, effort and chattering on 4
+    for j in idx:
+        df = pd.DataFrame(rows[j, :n_valid[j]], columns=list(b.columns))
+        af = Airframe.model_construct(**dict(zip(AIRFRAME_FIELDS, plan.P[j].tolist())))
+        sc = plan.combos[plan.combo_of_case[j]]
+        assert got["status"][j] == flight_status(STATUS_NAMES[int(status[j])], df, sc, af)
+        alone = flight_metrics(df, band=sc.metrics.band, t_from=sc.metrics.t_from)
+        for c in metric_cols:
+            ch, k = c.split("_", 1)
+            if ch in alone:
+                assert _same(got[c][j], alone[ch][k]), (j, c, got[c][j], alone[ch][k])
+            else:
+                assert np.isnan(got[c][j]), (j, c)

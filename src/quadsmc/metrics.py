@@ -29,6 +29,8 @@ __all__ = [
     "control_effort",
     "chattering_index",
     "channel_metrics",
+    "flight_metrics",
+    "flight_metrics_rows",
 ]
 
 
@@ -66,11 +68,118 @@ def _prep(t, y, ref):
     return t, y, ref
 
 
-def _window(t: np.ndarray, t_from: float, t_to: float | None) -> np.ndarray:
-    mask = t >= t_from
-    if t_to is not None:
-        mask &= t <= t_to
-    return mask
+# --------------------------------------------------------------------------- #
+# the arithmetic, on rows: t (n,), y and ref (k, n), one flight a row
+# --------------------------------------------------------------------------- #
+# Every metric is computed here, once, on a block of flights that share their
+# sample times (a sweep's chunk, or one flight as a block of one row).  The
+# blocks are row-major and every reduction runs along their last axis, which
+# numpy sums row by row with the same pairwise summation as a 1-D array: a
+# row's figure is bit-identical to the same flight's figure computed alone
+# (tests/test_metrics.py, tests/test_sweep.py).
+def _span(t: np.ndarray, t_from: float, t_to: float | None = None) -> slice:
+    """The samples with ``t_from <= t`` (and ``t <= t_to``): a slice, since
+    ``t`` is strictly increasing."""
+    lo = int(np.searchsorted(t, t_from, side="left"))
+    hi = t.size if t_to is None else int(np.searchsorted(t, t_to, side="right"))
+    return slice(lo, max(lo, hi))
+
+
+def _rows_settling(t, y, ref, band: float, scale: float | None) -> np.ndarray:
+    if scale is None:
+        s = np.abs(ref[:, -1] - y[:, 0])
+        s[(s == 0) | ~np.isfinite(s)] = 1.0
+    else:
+        s = np.full(y.shape[0], float(scale))
+    inside = np.abs(y - ref) <= band * s[:, None]       # NaN counts as outside
+    out = np.full(y.shape[0], float(t[0]))
+    any_out = ~inside.all(axis=1)
+    last_out = y.shape[1] - 1 - np.argmax(~inside[:, ::-1], axis=1)
+    settled = any_out & inside[:, -1]
+    out[settled] = t[last_out[settled] + 1]
+    out[~inside[:, -1]] = math.inf
+    return out
+
+
+def _rows_overshoot(y, ref) -> np.ndarray:
+    r = ref[:, -1]
+    d = r - y[:, 0]
+    peak = np.max((y - r[:, None]) * np.sign(d)[:, None], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pct = 100.0 * np.maximum(peak, 0.0) / np.abs(d)
+    return np.where(d == 0, 0.0, pct)
+
+
+def _rows_first_crossing(t, p, level: float) -> np.ndarray:
+    """Interpolated time at which each row's progress ``p`` first reaches ``level``."""
+    hit = p >= level
+    k = np.argmax(hit, axis=1)
+    rows = np.arange(p.shape[0])
+    km = np.maximum(k - 1, 0)
+    p0, p1 = p[rows, km], p[rows, k]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = t[km] + (level - p0) / (p1 - p0) * (t[k] - t[km])
+    x = np.where(k == 0, t[0], x)
+    return np.where(hit[rows, k], x, math.inf)
+
+
+def _rows_rise_time(t, y, ref, lo: float, hi: float) -> np.ndarray:
+    d = ref[:, -1] - y[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):     # zero steps, never reached
+        p = (y - y[:, :1]) / d[:, None]
+        t_hi = _rows_first_crossing(t, p, hi)
+        out = np.where(np.isinf(t_hi), math.inf, t_hi - _rows_first_crossing(t, p, lo))
+    return np.where(d == 0, math.nan, out)
+
+
+def _rows_in(t, rows, t_from: float, t_to: float | None = None, min_samples: int = 1):
+    """The window's sample times and ``rows`` over it; ``(None, None)`` when it
+    holds fewer than ``min_samples`` samples."""
+    w = _span(t, t_from, t_to)
+    if w.stop - w.start < min_samples:
+        return None, None
+    return t[w], rows[:, w]
+
+
+def _nan_rows(rows) -> np.ndarray:
+    return np.full(rows.shape[0], math.nan)
+
+
+def _rows_steady_state(t, err, window: float) -> np.ndarray:
+    """``|mean(err)|`` over ``t >= t[-1] - window`` (never empty)."""
+    _, e = _rows_in(t, err, t[-1] - window)
+    return np.abs(np.mean(e, axis=1))
+
+
+def _rows_max(t, abs_err, t_from: float, t_to: float | None = None) -> np.ndarray:
+    _, e = _rows_in(t, abs_err, t_from, t_to)
+    return _nan_rows(abs_err) if e is None else np.max(e, axis=1)
+
+
+def _rows_rms(t, err, t_from: float) -> np.ndarray:
+    _, e = _rows_in(t, err, t_from)
+    return _nan_rows(err) if e is None else np.sqrt(np.mean(e ** 2, axis=1))
+
+
+def _rows_integral(t, rows, t_from: float, time_weighted: bool = False) -> np.ndarray:
+    """Trapezoid integral of ``rows dt`` (``(t - t[0]) rows dt``) over ``t >= t_from``."""
+    tw, r = _rows_in(t, rows, t_from)
+    if r is None:
+        return _nan_rows(rows)
+    return np.trapezoid((tw - t[0]) * r if time_weighted else r, tw, axis=1)
+
+
+def _rows_variation(t, u, t_from: float, t_to: float | None = None) -> np.ndarray:
+    """Total variation per second over the window (``nan``: under two samples)."""
+    tw, r = _rows_in(t, u, t_from, t_to, min_samples=2)
+    if r is None:
+        return _nan_rows(u)
+    return np.sum(np.abs(np.diff(r, axis=1)), axis=1) / (tw[-1] - tw[0])
+
+
+def _one(rows_fn, t, *series, **kw) -> float:
+    """A row function on one flight: its 1-D series as a block of one row."""
+    return float(rows_fn(t, *(s[None, :] for s in series), **kw)[0])
 
 
 # --------------------------------------------------------------------------- #
@@ -86,42 +195,15 @@ def settling_time(t, y, ref, band: float = 0.02, scale: float | None = None) -> 
     t, y, ref = _prep(t, y, ref)
     if band < 0:
         raise ValueError(f"band must be >= 0, got {band}")
-    if scale is None:
-        scale = abs(ref[-1] - y[0])
-        if scale == 0 or not math.isfinite(scale):
-            scale = 1.0
-    elif not scale > 0:
+    if scale is not None and not scale > 0:
         raise ValueError(f"scale must be > 0, got {scale}")
-    inside = np.abs(y - ref) <= band * scale  # NaN counts as outside
-    if not inside[-1]:
-        return math.inf
-    outside = np.flatnonzero(~inside)
-    if outside.size == 0:
-        return float(t[0])
-    return float(t[outside[-1] + 1])
+    return _one(_rows_settling, t, y, ref, band=band, scale=scale)
 
 
 def overshoot(t, y, ref) -> float:
     """Percent overshoot of the step ``y[0] -> r = ref[-1]``; 0.0 if ``r == y[0]``."""
     t, y, ref = _prep(t, y, ref)
-    r = ref[-1]
-    d = r - y[0]
-    if d == 0:
-        return 0.0
-    peak = np.max((y - r) * np.sign(d))
-    return float(100.0 * np.maximum(peak, 0.0) / abs(d))
-
-
-def _first_crossing(t: np.ndarray, p: np.ndarray, level: float) -> float:
-    """Interpolated time at which normalised progress ``p`` first reaches ``level``."""
-    hit = np.flatnonzero(p >= level)
-    if hit.size == 0:
-        return math.inf
-    k = hit[0]
-    if k == 0:
-        return float(t[0])
-    p0, p1 = p[k - 1], p[k]
-    return float(t[k - 1] + (level - p0) / (p1 - p0) * (t[k] - t[k - 1]))
+    return float(_rows_overshoot(y[None, :], ref[None, :])[0])
 
 
 def rise_time(t, y, ref, lo: float = 0.1, hi: float = 0.9) -> float:
@@ -133,14 +215,7 @@ def rise_time(t, y, ref, lo: float = 0.1, hi: float = 0.9) -> float:
     t, y, ref = _prep(t, y, ref)
     if not 0.0 <= lo < hi:
         raise ValueError(f"need 0 <= lo < hi, got lo={lo}, hi={hi}")
-    d = ref[-1] - y[0]
-    if d == 0:
-        return math.nan
-    p = (y - y[0]) / d
-    t_hi = _first_crossing(t, p, hi)
-    if math.isinf(t_hi):
-        return math.inf
-    return t_hi - _first_crossing(t, p, lo)
+    return _one(_rows_rise_time, t, y, ref, lo=lo, hi=hi)
 
 
 # --------------------------------------------------------------------------- #
@@ -151,44 +226,31 @@ def steady_state_error(t, y, ref, window: float = 1.0) -> float:
     t, y, ref = _prep(t, y, ref)
     if window < 0:
         raise ValueError(f"window must be >= 0, got {window}")
-    m = t >= t[-1] - window
-    return float(abs(np.mean(ref[m] - y[m])))
+    return _one(_rows_steady_state, t, ref - y, window=window)
 
 
 def max_abs_error(t, y, ref, t_from: float = 0.0, t_to: float | None = None) -> float:
     """Max ``|ref - y|`` over ``t_from <= t <= t_to`` (``t_to=None``: to the end)."""
     t, y, ref = _prep(t, y, ref)
-    m = _window(t, t_from, t_to)
-    if not m.any():
-        return math.nan
-    return float(np.max(np.abs(ref[m] - y[m])))
+    return _one(_rows_max, t, np.abs(ref - y), t_from=t_from, t_to=t_to)
 
 
 def rmse(t, y, ref, t_from: float = 0.0) -> float:
     """Root-mean-square of ``ref - y`` over samples with ``t >= t_from``."""
     t, y, ref = _prep(t, y, ref)
-    m = _window(t, t_from, None)
-    if not m.any():
-        return math.nan
-    return float(np.sqrt(np.mean((ref[m] - y[m]) ** 2)))
+    return _one(_rows_rms, t, ref - y, t_from=t_from)
 
 
 def iae(t, y, ref, t_from: float = 0.0) -> float:
     """Trapezoid integral of ``|ref - y| dt`` over ``t >= t_from``."""
     t, y, ref = _prep(t, y, ref)
-    m = _window(t, t_from, None)
-    if not m.any():
-        return math.nan
-    return float(np.trapezoid(np.abs(ref[m] - y[m]), t[m]))
+    return _one(_rows_integral, t, np.abs(ref - y), t_from=t_from)
 
 
 def itae(t, y, ref, t_from: float = 0.0) -> float:
     """Trapezoid integral of ``(t - t[0]) * |ref - y| dt`` over ``t >= t_from``."""
     t, y, ref = _prep(t, y, ref)
-    m = _window(t, t_from, None)
-    if not m.any():
-        return math.nan
-    return float(np.trapezoid((t[m] - t[0]) * np.abs(ref[m] - y[m]), t[m]))
+    return _one(_rows_integral, t, np.abs(ref - y), t_from=t_from, time_weighted=True)
 
 
 # --------------------------------------------------------------------------- #
@@ -198,10 +260,7 @@ def control_effort(t, u, t_from: float = 0.0) -> float:
     """Trapezoid integral of ``u**2 dt`` over ``t >= t_from``."""
     t = _time(t)
     u = _series("u", u, t.size, scalar_ok=True)
-    m = _window(t, t_from, None)
-    if not m.any():
-        return math.nan
-    return float(np.trapezoid(u[m] ** 2, t[m]))
+    return _one(_rows_integral, t, u ** 2, t_from=t_from)
 
 
 def chattering_index(t, u, t_from: float = 0.0, t_to: float | None = None) -> float:
@@ -212,16 +271,33 @@ def chattering_index(t, u, t_from: float = 0.0, t_to: float | None = None) -> fl
     """
     t = _time(t)
     u = _series("u", u, t.size, scalar_ok=True)
-    m = _window(t, t_from, t_to)
-    tw, uw = t[m], u[m]
-    if tw.size < 2:
-        return math.nan
-    return float(np.sum(np.abs(np.diff(uw))) / (tw[-1] - tw[0]))
+    return _one(_rows_variation, t, u, t_from=t_from, t_to=t_to)
 
 
 # --------------------------------------------------------------------------- #
 # bundle
 # --------------------------------------------------------------------------- #
+def _rows_channel(t, y, ref, u, band: float, t_from: float,
+                  scale: float | None = None) -> dict[str, np.ndarray]:
+    """:func:`channel_metrics` of a block of flights, a row each."""
+    err = ref - y
+    abs_err = np.abs(err)
+    out = {
+        "settling_time": _rows_settling(t, y, ref, band=band, scale=scale),
+        "overshoot": _rows_overshoot(y, ref),
+        "rise_time": _rows_rise_time(t, y, ref, lo=0.1, hi=0.9),
+        "steady_state_error": _rows_steady_state(t, err, window=1.0),
+        "max_abs_error": _rows_max(t, abs_err, t_from),
+        "rmse": _rows_rms(t, err, t_from),
+        "iae": _rows_integral(t, abs_err, t_from),
+        "itae": _rows_integral(t, abs_err, t_from, time_weighted=True),
+    }
+    if u is not None:
+        out["effort"] = _rows_integral(t, u ** 2, t_from)
+        out["chattering"] = _rows_variation(t, u, t_from)
+    return out
+
+
 def channel_metrics(t, y, ref, u=None, band: float = 0.02, t_from: float = 0.0) -> dict[str, float]:
     """All metrics of one channel as a dict.
 
@@ -230,20 +306,12 @@ def channel_metrics(t, y, ref, u=None, band: float = 0.02, t_from: float = 0.0) 
     with ``u``: effort, chattering (both from ``t_from``).
     """
     t, y, ref = _prep(t, y, ref)
-    out = {
-        "settling_time": settling_time(t, y, ref, band=band),
-        "overshoot": overshoot(t, y, ref),
-        "rise_time": rise_time(t, y, ref),
-        "steady_state_error": steady_state_error(t, y, ref),
-        "max_abs_error": max_abs_error(t, y, ref, t_from=t_from),
-        "rmse": rmse(t, y, ref, t_from=t_from),
-        "iae": iae(t, y, ref, t_from=t_from),
-        "itae": itae(t, y, ref, t_from=t_from),
-    }
+    if band < 0:
+        raise ValueError(f"band must be >= 0, got {band}")
     if u is not None:
-        out["effort"] = control_effort(t, u, t_from=t_from)
-        out["chattering"] = chattering_index(t, u, t_from=t_from)
-    return out
+        u = _series("u", u, t.size, scalar_ok=True)[None, :]
+    rows = _rows_channel(t, y[None, :], ref[None, :], u, band=band, t_from=t_from)
+    return {k: float(v[0]) for k, v in rows.items()}
 
 
 # --------------------------------------------------------------------------- #
@@ -273,6 +341,44 @@ def channel_kinds(df) -> dict[str, str]:
             for ch, (_, rcol, _) in FLIGHT_CHANNELS.items()}
 
 
+def flight_metrics_rows(t, series, band: float = 0.02,
+                       t_from: float = 1.0) -> dict[str, dict[str, np.ndarray]]:
+    """:func:`flight_metrics` of a block of flights that share their sample times.
+
+    Parameters
+    ----------
+    t : (n,) array_like
+        The sample times, strictly increasing, at least two.
+    series : mapping of str to (k, n) array_like
+        Every column of :data:`FLIGHT_CHANNELS` (signal, reference, control),
+        one flight a row.
+    band, t_from : float
+        As in :func:`flight_metrics`.
+
+    Returns
+    -------
+    dict
+        ``{channel: {metric: (k,) array}}``; row ``i`` of every array is
+        bit-identical to :func:`flight_metrics` of flight ``i`` alone (the same
+        arithmetic: the 1-D metrics are this function on a block of one row).
+    """
+    t = _time(t)
+    if band < 0:
+        raise ValueError(f"band must be >= 0, got {band}")
+    out: dict[str, dict[str, np.ndarray]] = {}
+    for ch, (col, rcol, ucol) in FLIGHT_CHANNELS.items():
+        # row-major, so that every row is reduced as a 1-D array would be
+        y, ref = (np.ascontiguousarray(series[c], dtype=float) for c in (col, rcol))
+        u = np.ascontiguousarray(series[ucol], dtype=float) if ucol else None
+        step = np.all(ref == ref[:, :1], axis=1)
+        m = _rows_channel(t, y, ref, u, band=band, t_from=t_from,
+                          scale=None if ch == "z" else 1.0)
+        for k in STEP_METRICS:
+            m[k][~step] = math.nan
+        out[ch] = m
+    return out
+
+
 def flight_metrics(df, band: float = 0.02, t_from: float = 1.0) -> dict[str, dict[str, float]]:
     """:func:`channel_metrics` of every channel of a trajectory table.
 
@@ -281,18 +387,12 @@ def flight_metrics(df, band: float = 0.02, t_from: float = 1.0) -> dict[str, dic
     are ``nan`` (null in JSON): a step response of a moving reference means
     nothing.  The settling band of a step is ``band`` times the step (z) or
     ``band`` in metres or radians (scale 1) on x, y and the angles.  Error
-    metrics use the window ``t >= t_from``."""
+    metrics use the window ``t >= t_from``.  A sweep computes the same figures
+    for a whole chunk at once (:func:`flight_metrics_rows`)."""
     t = df["t"].to_numpy()
-    out: dict[str, dict[str, float]] = {}
     if len(t) < 2:
-        return out
-    for ch, (col, rcol, ucol) in FLIGHT_CHANNELS.items():
-        y, ref = df[col].to_numpy(), df[rcol].to_numpy()
-        u = df[ucol].to_numpy() if ucol else None
-        m = channel_metrics(t, y, ref, u=u, band=band, t_from=t_from)
-        if not is_step_channel(ref):
-            m.update(dict.fromkeys(STEP_METRICS, math.nan))
-        elif ch != "z":
-            m["settling_time"] = settling_time(t, y, ref, band=band, scale=1.0)
-        out[ch] = m
-    return out
+        return {}
+    cols = {c for spec in FLIGHT_CHANNELS.values() for c in spec if c}
+    rows = flight_metrics_rows(t, {c: df[c].to_numpy(dtype=float)[None, :] for c in cols},
+                               band=band, t_from=t_from)
+    return {ch: {k: float(v[0]) for k, v in m.items()} for ch, m in rows.items()}

@@ -56,6 +56,36 @@ def _col(data, name: str):
     return data[name].to_numpy(dtype=float) if name in data else None
 
 
+def _rows_of(data) -> dict[str, np.ndarray]:
+    """One flight's table as the block of one row the ``*_rows`` functions take."""
+    return {c: data[c].to_numpy(dtype=float)[None, :] for c in data.columns}
+
+
+def _w_max(airframe):
+    return None if airframe is None else np.array([float(airframe.w_max)])
+
+
+def limit_fraction_rows(t, series, scenario, w_max=None) -> np.ndarray:
+    """:func:`limit_fraction` of a block of flights that share their sample
+    times ``t`` (n,) and ``scenario``: ``series`` maps log columns to (k, n)
+    arrays, ``w_max`` (k,) is each flight's rotor limit (``None``: not
+    checked).  Returns (k,) fractions."""
+    t = np.asarray(t, dtype=float)
+    k = len(next(iter(series.values())))
+    lo = int(np.searchsorted(t, scenario.metrics.t_from, side="left"))
+    if lo == t.size:
+        return np.full(k, np.nan)
+    at_limit = np.zeros((k, t.size), dtype=bool)
+    if (sat := series.get("saturated")) is not None:
+        at_limit |= np.nan_to_num(sat) != 0
+    if w_max is not None and scenario.setting("actuator") == "rotors":
+        limit = (np.asarray(w_max, dtype=float) * (1.0 - W_LIMIT_REL))[:, None]
+        for c in ("w1", "w2", "w3", "w4"):
+            if (w := series.get(c)) is not None:
+                at_limit |= w >= limit
+    return at_limit[:, lo:].mean(axis=1)
+
+
 def limit_fraction(data, scenario, airframe=None) -> float:
     """The fraction of the metrics window's samples (``t >= metrics.t_from``)
     with an actuator at its limit: the log's ``saturated`` flag set, or (rotor
@@ -65,47 +95,61 @@ def limit_fraction(data, scenario, airframe=None) -> float:
     t = _col(data, "t")
     if t is None or len(t) == 0:
         return float("nan")
-    win = t >= scenario.metrics.t_from
-    if not win.any():
-        return float("nan")
-    at_limit = np.zeros(len(t), dtype=bool)
-    sat = _col(data, "saturated")
-    if sat is not None:
-        at_limit |= np.nan_to_num(sat) != 0
-    if airframe is not None and scenario.setting("actuator") == "rotors":
-        w_max = float(airframe.w_max)
-        for c in ("w1", "w2", "w3", "w4"):
-            w = _col(data, c)
-            if w is not None:
-                at_limit |= w >= w_max * (1.0 - W_LIMIT_REL)
-    return float(at_limit[win].mean())
+    return float(limit_fraction_rows(t, _rows_of(data), scenario,
+                                     _w_max(airframe))[0])
+
+
+def flight_status_rows(kernel_status, t, series, scenario, w_max=None) -> list[str]:
+    """:func:`flight_status` of a block of flights that share their sample
+    times ``t`` (n,) and ``scenario``.
+
+    Parameters
+    ----------
+    kernel_status : sequence of str
+        The kernel's status of each of the k flights.
+    t : (n,) array_like
+        The sample times.
+    series : mapping of str to (k, n) array
+        The log columns, one flight a row (a column that is absent is not
+        judged, as in :func:`flight_status`).
+    scenario : Scenario
+        Their scenario (its ground and actuator settings, metrics window and
+        envelope).
+    w_max : (k,) array_like, optional
+        Each flight's rotor limit; ``None``: rotor speeds are not checked.
+    """
+    out = list(kernel_status)
+    t = np.asarray(t, dtype=float)
+    judged = np.array([s == "finished" for s in out])
+    if t.size == 0 or t[-1] < scenario.metrics.t_from or not judged.any():
+        return out                     # nothing to judge, or too short to judge
+    verdict = np.full(len(out), "", dtype=object)
+    z, z_ref = series.get("z"), series.get("z_ref")
+    if scenario.setting("ground") and z is not None and z_ref is not None:
+        grounded = (np.nanmax(z_ref, axis=1) > LIFT_HEIGHT) & (np.nanmax(z, axis=1) <= LIFT_HEIGHT)
+        verdict[grounded] = "grounded"
+    saturated = limit_fraction_rows(t, series, scenario, w_max) > SATURATED_FRACTION  # nan: no
+    verdict[saturated & (verdict == "")] = "saturated"
+    pos = [series.get(c) for c in ("x", "y", "z", "x_ref", "y_ref", "z_ref")]
+    if all(p is not None for p in pos):
+        err2 = 0.0
+        for y, r in zip(pos[:3], pos[3:]):
+            err2 = err2 + (y[:, -1] - r[:, -1]) ** 2
+        off = ~(np.sqrt(err2) <= scenario.envelope.max_tracking_error)
+        verdict[off & (verdict == "")] = "off-track"
+    return [v or "finished" if j else s for s, v, j in zip(out, verdict, judged)]
 
 
 def flight_status(kernel_status: str, data, scenario, airframe=None) -> str:
     """The status of one flight from the kernel's status, its logged
     trajectory ``data`` (a DataFrame with the columns of
     :data:`quadsmc.sim.layout.COMMON_COLUMNS`, then the controller's), its scenario and (optionally) its
-    plant airframe (for ``w_max``)."""
+    plant airframe (for ``w_max``).  A sweep judges a whole chunk at once
+    (:func:`flight_status_rows`, the same arithmetic)."""
     if kernel_status != "finished":
         return kernel_status
     t = _col(data, "t")
     if t is None or len(t) == 0:
         return kernel_status
-    t_from = scenario.metrics.t_from
-    if t[-1] < t_from:
-        return kernel_status           # too short to judge
-    z, z_ref = _col(data, "z"), _col(data, "z_ref")
-    if (scenario.setting("ground") and z is not None and z_ref is not None
-            and np.nanmax(z_ref) > LIFT_HEIGHT and np.nanmax(z) <= LIFT_HEIGHT):
-        return "grounded"
-    if limit_fraction(data, scenario, airframe) > SATURATED_FRACTION:   # nan: no window
-        return "saturated"
-    err2 = 0.0
-    for c in ("x", "y", "z"):
-        y, r = _col(data, c), _col(data, f"{c}_ref")
-        if y is None or r is None:
-            return kernel_status
-        err2 += (y[-1] - r[-1]) ** 2
-    if not np.sqrt(err2) <= scenario.envelope.max_tracking_error:
-        return "off-track"
-    return "finished"
+    return flight_status_rows([kernel_status], t, _rows_of(data), scenario,
+                              _w_max(airframe))[0]

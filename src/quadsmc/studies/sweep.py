@@ -442,38 +442,68 @@ def chunk_batch(plan: Plan, idx: np.ndarray):
                    P=np.ascontiguousarray(plan.P[idx]), D=np.ascontiguousarray(plan.D[idx]))
 
 
+def _status_key(sc) -> tuple:
+    """What a case's status and metrics depend on besides its log."""
+    return (sc.metrics.band, sc.metrics.t_from, bool(sc.setting("ground")),
+            sc.setting("actuator"), sc.envelope.max_tracking_error)
+
+
+def _blocks(n_valid: np.ndarray, key: np.ndarray, t_rows: np.ndarray):
+    """The chunk's cases in blocks that share their log length, their
+    :func:`_status_key` and their sample times: index arrays."""
+    for nv, k in sorted(set(zip(n_valid.tolist(), key.tolist()))):
+        left = np.flatnonzero((n_valid == nv) & (key == k))
+        while left.size:
+            same = np.all(t_rows[left, :nv] == t_rows[left[0], :nv], axis=1)
+            yield left[same]
+            left = left[~same]
+
+
 def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
-    """Run the cases ``idx``; their parameter rows with status and metrics."""
-    from ..metrics import flight_metrics
-    from ..params import AIRFRAME_FIELDS, Airframe
+    """Run the cases ``idx``; their parameter rows with status and metrics.
+
+    Status and metrics are computed on blocks of cases at once
+    (:func:`quadsmc.status.flight_status_rows`,
+    :func:`quadsmc.metrics.flight_metrics_rows`): each case's figures are
+    bit-identical to those of its flight judged alone."""
+    from ..metrics import FLIGHT_CHANNELS, flight_metrics_rows
+    from ..params import A_WMAX
     from ..sim.layout import STATUS_NAMES
     from ..sim.runner import run_batch
-    from ..status import flight_status
+    from ..status import flight_status_rows
 
     b = chunk_batch(plan, idx)
     rows, status, n_valid = run_batch(b, log=True)
-    cols = list(b.columns)
+    col = {c: i for i, c in enumerate(b.columns)}
+    wanted = sorted({c for spec in FLIGHT_CHANNELS.values() for c in spec if c}
+                    | {"saturated", "w1", "w2", "w3", "w4"})
+    n_valid = np.asarray(n_valid, dtype=np.int64)
+    combos = plan.combo_of_case[idx]
+    keys = {}
+    key = np.array([keys.setdefault(_status_key(plan.combos[c]), len(keys)) for c in combos])
     out = {c: np.full(len(idx), np.nan) for c in plan.metric_columns}
-    out["t_end"] = np.zeros(len(idx))
-    st = []
-    for j, i in enumerate(idx):
-        sc_c = plan.combos[plan.combo_of_case[i]]
-        nv = int(n_valid[j])
-        if nv:
-            out["t_end"][j] = rows[j, nv - 1, 0]
-        df = pd.DataFrame(rows[j, :nv], columns=cols)
+    out["t_end"] = np.where(n_valid > 0, rows[np.arange(len(idx)), np.maximum(n_valid - 1, 0), 0],
+                            0.0)
+    kernel = [STATUS_NAMES[int(s)] for s in status]
+    st = list(kernel)
+    for blk in _blocks(n_valid, key, rows[:, :, 0]):
+        nv, sc_c = int(n_valid[blk[0]]), plan.combos[combos[blk[0]]]
+        t = rows[blk[0], :nv, 0].copy()
+        series = {c: np.ascontiguousarray(rows[blk, :nv, col[c]]) for c in wanted}
         # the kernel's status judged on the trajectory (grounded, saturated, off-track)
-        af = Airframe.model_construct(**dict(zip(AIRFRAME_FIELDS, plan.P[i].tolist())))
-        st.append(flight_status(STATUS_NAMES[int(status[j])], df, sc_c, af))
-        m = flight_metrics(df, band=sc_c.metrics.band, t_from=sc_c.metrics.t_from)
+        for j, s in zip(blk, flight_status_rows([kernel[j] for j in blk], t, series, sc_c,
+                                                plan.P[idx[blk], A_WMAX])):
+            st[j] = s
+        if nv < 2:
+            continue
+        m = flight_metrics_rows(t, series, band=sc_c.metrics.band, t_from=sc_c.metrics.t_from)
         for ch, d in m.items():
             for k, v in d.items():
-                c = f"{ch}_{k}"
-                if c in out:
-                    out[c][j] = v
-        errs = [out[f"{c}_max_abs_error"][j] for c in ("x", "y", "z")]
-        if all(math.isfinite(e) for e in errs):
-            out["pos_max_error"][j] = max(errs)
+                if (c := f"{ch}_{k}") in out:
+                    out[c][blk] = v
+    errs = np.stack([out[f"{c}_max_abs_error"] for c in ("x", "y", "z")])
+    fin = np.all(np.isfinite(errs), axis=0)
+    out["pos_max_error"][fin] = np.max(errs[:, fin], axis=0)
     del rows
     part = plan.cases.iloc[idx].reset_index(drop=True)
     res = pd.DataFrame({"status": pd.Series(st, dtype=object), "t_end": out["t_end"],
