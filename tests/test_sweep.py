@@ -303,7 +303,7 @@ def test_chunk_figures_are_those_of_each_flight_alone():
     got = run_chunk(plan, idx)
     b = chunk_batch(plan, idx)
     rows, status, n_valid = run_batch(b, log=True)
-    lengths = set(int(n) for n in n_valid)
+    lengths = {int(n) for n in n_valid}
     assert len(lengths) >= 3, lengths            # the blocks differ in length
     assert {"finished", "left-envelope"} <= set(got["status"])
     metric_cols = [c for c in got.columns if c.split("_", 1)[0] in
@@ -321,3 +321,26 @@ def test_chunk_figures_are_those_of_each_flight_alone():
                 assert _same(got[c][j], alone[ch][k]), (j, c, got[c][j], alone[ch][k])
             else:
                 assert np.isnan(got[c][j]), (j, c)
+
+
+def test_plan_rows_are_those_of_the_scenario_api():
+    """plan_sweep fills the plants and winds of a Monte Carlo on a mass grid a
+    block at a time; every case's kernel arrays must be what the Scenario API
+    gives that case alone (its airframe with the drawn m and inertias, its
+    step wind)."""
+    from quadsmc.disturbance import StepDisturbance
+
+    plan = plan_sweep("physical-nominal", grid=["mass=0.3,1"], monte_carlo=6, seed=4)
+    assert len(plan) == 12
+    for i in range(len(plan)):
+        row = plan.cases.iloc[i]
+        sc = plan.combos[plan.combo_of_case[i]]
+        base = sc.airframe({"m": float(row["mass"])})
+        drawn = {"m": base.m * row["mc_mass_factor"], "Ixx": base.Ixx * row["mc_Ixx_factor"],
+                 "Iyy": base.Iyy * row["mc_Iyy_factor"], "Izz": base.Izz * row["mc_Izz_factor"]}
+        assert plan.P[i].tobytes() == sc.airframe(drawn).to_array().tobytes(), i
+        assert row["plant_m"] == drawn["m"] and row["plant_Izz"] == drawn["Izz"]
+        d = sc.disturbance
+        want = StepDisturbance.wind(float(row["mc_wind"]), *((d.t0, d.t1) if d else (5.0, 15.0)))
+        assert plan.D[i].tobytes() == want.to_array().tobytes(), i
+    assert len(set(plan.P[:, 0].tolist())) == 12            # every case its own mass

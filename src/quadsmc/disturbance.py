@@ -41,5 +41,16 @@ class StepDisturbance(BaseModel):
         """The thesis's step wind: ``size`` on all four channels."""
         return cls(t0=t0, t1=t1, phi=size, theta=size, psi=size, z=size)
 
+    @classmethod
+    def wind_rows(cls, sizes, t0: float = 5.0, t1: float = 15.0) -> np.ndarray:
+        """``wind(size, t0, t1).to_array()`` of every size in ``sizes``, one row
+        each, validated as :meth:`wind` validates them (a sweep's many cases)."""
+        sizes = np.asarray(sizes, dtype=float).ravel()
+        for bad in sizes[~np.isfinite(sizes)][:1]:
+            cls.wind(float(bad), t0, t1)                   # raises the model's error
+        rows = np.tile(cls.wind(0.0, t0, t1).to_array(), (sizes.size, 1))
+        rows[:, [D_PHI, D_THETA, D_PSI, D_Z]] = sizes[:, None]
+        return rows
+
 
 NO_DISTURBANCE = StepDisturbance(t0=0.0, t1=0.0)

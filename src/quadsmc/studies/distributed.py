@@ -13,7 +13,10 @@ of the same case indices; a block of a tune generation's candidates:
 ``evaluate`` of those rows; a compare entry's flights, one kernel batch per
 timing, scored: ``compare.entry_flights``, and the chunks of its robustness
 grid: ``run_chunk``), a pure function of the plan and its items.
-The plan goes to every worker once (``scatter``, broadcast); the results
+A tune's or compare's plan goes to every worker once (``scatter``,
+broadcast); a sweep's task carries the plan of its own chunk only
+(``Plan.take``: its cases' rows, plants and disturbances), so the data sent
+grows with the cases, not with cases x workers.  The results
 come back as data frames / arrays and are written by the command's process
 only (the sweep's parts, the tune's checkpoint, the compare's files), so
 resuming is unchanged.
@@ -60,7 +63,10 @@ class Pool:
         return max(1, len(self.client.scheduler_info().get("workers", {})))
 
     def _scattered(self, shared):
-        """``shared``'s future on the workers: sent once per command (broadcast)."""
+        """``shared``'s future on the workers: sent once per command (broadcast);
+        ``None`` (the tasks' items carry all they need) is sent nowhere."""
+        if shared is None:
+            return None
         if id(shared) not in self._shared:
             self._shared[id(shared)] = (shared, self.client.scatter(shared, broadcast=True,
                                                                     hash=True))

@@ -251,6 +251,18 @@ class Plan:
     def __len__(self) -> int:
         return len(self.cases)
 
+    def take(self, idx: np.ndarray) -> "Plan":
+        """The cases ``idx`` as a plan of their own (their rows, plants,
+        disturbances and only the combinations they use): what one task of a
+        cluster run needs, so that no worker is sent the whole plan.  Case
+        numbers are kept (the ``case`` column), so its parts are the parts of
+        ``run_chunk(self, idx)``."""
+        used, inv = np.unique(self.combo_of_case[idx], return_inverse=True)
+        return replace(self, cases=self.cases.iloc[idx].reset_index(drop=True),
+                       combos=[self.combos[c] for c in used], combo_of_case=inv,
+                       combo_batch=self.combo_batch.take(used),
+                       P=np.ascontiguousarray(self.P[idx]), D=np.ascontiguousarray(self.D[idx]))
+
 
 def metric_columns() -> tuple[str, ...]:
     """The flattened metric columns, in order (from flight_metrics itself)."""
@@ -273,6 +285,7 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
     The case count and the memory are checked from the axis sizes, before any
     value is built."""
     from ..disturbance import StepDisturbance
+    from ..params import A_IXX, A_IYY, A_IZZ, A_M
     from ..scenarios.schema import apply_overrides, load, validate
     from ..scenarios.build import build_batch
     from ..sim.runner import Batch
@@ -363,44 +376,41 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
             draws["mc_wind"] = MC_WIND * (2.0 * u[:, 4] - 1.0)
         cases.update(draws)
 
-    # every case's plant and disturbance arrays, through the Scenario API
+    # every case's plant and disturbance arrays, through the Scenario API: one
+    # validated airframe per combination and mass; the Monte Carlo factors
+    # scale its m and inertias, which no other slot of the kernel's array
+    # depends on (the mixer is geometry and b, d), and keep them positive
     P = np.ascontiguousarray(combo_batch.P[combo_of_case])
     D = np.ascontiguousarray(combo_batch.D[combo_of_case])
-    plants = {c: [] for c in PLANT_COLUMNS}
-    cache: dict = {}
-    for i in range(n):
-        sc_c = combos[combo_of_case[i]]
-        plant: dict[str, float] = {}
-        if mass_ax is not None:
-            plant["m"] = float(cases["mass"][i])
+    if mass_ax is not None or draws is not None:
+        mass = cases["mass"].tolist() if mass_ax is not None else [None] * n
+        groups: dict = {}
+        for i, key in enumerate(zip(combo_of_case.tolist(), mass)):
+            groups.setdefault(key, []).append(i)
         if draws is not None:
-            af = sc_c.airframe(plant)
-            plant = {"m": af.m * draws["mc_mass_factor"][i],
-                     "Ixx": af.Ixx * draws["mc_Ixx_factor"][i],
-                     "Iyy": af.Iyy * draws["mc_Iyy_factor"][i],
-                     "Izz": af.Izz * draws["mc_Izz_factor"][i]}
-        if plant:
-            ck = (combo_of_case[i], tuple(plant.items()))
-            af = cache.get(ck)
-            if af is None:
-                try:
-                    af = sc_c.airframe(plant)
-                except QuadsmcError as err:
-                    raise QuadsmcError(f"case {i} ({_describe(cases, axes, i)}): {err}") from None
-                if draws is None:
-                    cache[ck] = af
-            P[i] = af.to_array()
+            plants = {c: np.empty(n) for c in PLANT_COLUMNS}
+        for (c, m), rows in groups.items():
+            rows = np.asarray(rows)
+            try:
+                af = combos[c].airframe({} if m is None else {"m": float(m)})
+            except QuadsmcError as err:
+                raise QuadsmcError(f"case {rows[0]} ({_describe(cases, axes, rows[0])}): "
+                                   f"{err}") from None
+            P[rows] = af.to_array()
             if draws is not None:
-                for c, f in zip(PLANT_COLUMNS, ("m", "Ixx", "Iyy", "Izz")):
-                    plants[c].append(getattr(af, f))
-        wind = cases["wind"][i] if wind_ax is not None else (
-            draws["mc_wind"][i] if draws is not None else None)
-        if wind is not None:
+                for col, f, slot in zip(PLANT_COLUMNS, ("m", "Ixx", "Iyy", "Izz"),
+                                        (A_M, A_IXX, A_IYY, A_IZZ)):
+                    plants[col][rows] = P[rows, slot] = (
+                        getattr(af, f) * draws[f"mc_{'mass' if f == 'm' else f}_factor"][rows])
+        if draws is not None:
+            cases.update(plants)
+    wind = cases["wind"] if wind_ax is not None else (
+        draws["mc_wind"] if draws is not None else None)
+    if wind is not None:
+        for c, sc_c in enumerate(combos):
+            rows = np.flatnonzero(combo_of_case == c)
             d = sc_c.disturbance
-            D[i] = StepDisturbance.wind(float(wind), *((d.t0, d.t1) if d else (5.0, 15.0))
-                                        ).to_array()
-    if draws is not None:
-        cases.update({c: np.asarray(v, dtype=float) for c, v in plants.items()})
+            D[rows] = StepDisturbance.wind_rows(wind[rows], *((d.t0, d.t1) if d else (5.0, 15.0)))
 
     table = pd.DataFrame(cases)
     key = _key(sc, axes, monte_carlo, seed)
@@ -438,7 +448,7 @@ def _key(sc, axes: list[Axis], monte_carlo: int, seed: int) -> str:
 def chunk_batch(plan: Plan, idx: np.ndarray):
     """The cases ``idx`` as one kernel batch."""
     b = plan.combo_batch.take(plan.combo_of_case[idx])
-    return replace(b, names=[f"case{i}" for i in idx],
+    return replace(b, names=[f"case{i}" for i in plan.cases["case"].to_numpy()[idx]],
                    P=np.ascontiguousarray(plan.P[idx]), D=np.ascontiguousarray(plan.D[idx]))
 
 
@@ -509,6 +519,11 @@ def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
     res = pd.DataFrame({"status": pd.Series(st, dtype=object), "t_end": out["t_end"],
                         **{c: out[c] for c in plan.metric_columns}})
     return pd.concat([part, res], axis=1)
+
+
+def _run_part(_, sub: Plan) -> pd.DataFrame:
+    """A cluster task: every case of a plan of one chunk (:meth:`Plan.take`)."""
+    return run_chunk(sub, np.arange(len(sub)))
 
 
 def _atomic_parquet(df: pd.DataFrame, path: Path) -> None:
@@ -616,7 +631,8 @@ def _run_sweep(plan: Plan, out: Path, chunk: int, metric: str, progress, pool=No
             finished(idx, part)
     elif chunks:
         t0 = time.perf_counter()         # the cluster's wall time
-        for k, part in pool.map(run_chunk, plan, chunks):
+        # each task carries its own chunk's plan: the whole plan goes nowhere
+        for k, part in pool.map(_run_part, None, (plan.take(idx) for idx in chunks)):
             finished(chunks[k], part)
         t_sim = time.perf_counter() - t0
 
