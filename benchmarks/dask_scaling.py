@@ -33,8 +33,10 @@ Speeds are vehicle-steps per second of the simulation wall (``sim_s``: the
 sweep's own figure, the chunks' time, without the final join and map; the
 sweeps' ``total_s`` is recorded too).  The machine is shared: ``best`` takes
 each measurement's best round (its highest speed) and the ratios of those.
-Once per run, with the cluster up: its start, the plan's scatter (and its
-pickled size), every worker's first task (imports and numba cache load), the
+Once per run: the command's planning (``plan_sweep``) and the pickled size
+of one sweep task's own plan (``Plan.take``); with the cluster up: its
+start, the plan's scatter for the kernel tasks (and its pickled size), every
+worker's first task (imports and numba cache load), the
 per-task overhead: ``noop_tasks`` no-op tasks through the pool (wall per task)
 and, from ``kernel_cluster``, (W x wall - the sum of the tasks' own wall
 times) per task (scheduling, transfers, the idle tail); and, after the
@@ -132,7 +134,9 @@ def run(cases: int = 10_000, duration: float = 5.0, workers: int = 2, chunk: int
     cloudpickle.register_pickle_by_value(sys.modules[__name__])   # the tasks above
     t_start = time.perf_counter()
     sets = [f"duration={float(duration)!r}"]
+    t0 = time.perf_counter()
     plan = plan_sweep(SCENARIO, sets=sets, monte_carlo=cases, seed=0)
+    plan_s = time.perf_counter() - t0
     chunks = _chunks(plan, chunk)
     b0 = plan.combo_batch
     steps = int(b0.n_steps) * len(plan)
@@ -146,6 +150,10 @@ def run(cases: int = 10_000, duration: float = 5.0, workers: int = 2, chunk: int
         "workers": workers, "threads_per_worker": 1,
         "in_process_numba_threads": numba.get_num_threads(),
         "cores": len(os.sched_getaffinity(0)), "loadavg": {"before": _loadavg()},
+        # the command's serial planning, and what one sweep task carries (Plan.take)
+        "plan_s": plan_s, "plan_s_per_case": plan_s / len(plan),
+        "task_payload_bytes": len(cloudpickle.dumps(plan.take(chunks[0]))),
+        "task_payload_cases": len(chunks[0]),
         "rounds": []}
     say(f"{len(plan)} cases x {duration:g} s = {steps:.3g} vehicle-steps, {len(chunks)} chunks; "
         f"warm-up (numba cache) ...")
@@ -273,27 +281,30 @@ def best_of(rec: dict) -> dict:
 def estimate(rec: dict, cases: float = 1e6, cores: int = 100, chunk: int = 256,
              bandwidth: float = 1e9) -> dict:
     """The paper estimate of a ``cases`` study on ``cores`` single-threaded
-    workers (a core each): the sweep chunks' measured CPU time per case, the
-    measured per-task overhead (the larger of the no-op and the kernel-task
-    figures), the plan's pickled size broadcast to every worker at
-    ``bandwidth`` bytes/s, and the command's final join and map (measured per
-    case, serial)."""
+    workers (a core each): the command's planning (measured per case,
+    serial), the sweep chunks' measured CPU time per case, the measured
+    per-task overhead (the larger of the no-op and the kernel-task figures),
+    the tasks' own plans (``Plan.take``: measured bytes per case, each sent
+    once) at ``bandwidth`` bytes/s, and the command's final join and map
+    (measured per case, serial)."""
     n = rec["workload"]["cases"]
     cpu_case = rec["sweep_chunks_cpu"]["cpu_ms_per_case"] / 1e3
     tasks = -(-int(cases) // chunk)
     overhead_ms = max(max(r["kernel_cluster"]["per_task_overhead_ms"] for r in rec["rounds"]),
                       rec["noop"]["per_task_ms"])
+    planning = rec["plan_s_per_case"] * cases
     compute = cases * cpu_case / cores
     overhead = tasks * overhead_ms / 1e3 / cores
-    plan_bytes = rec["plan_pickled_bytes"] / n * cases
-    scatter = plan_bytes * cores / bandwidth
+    plan_bytes = rec["task_payload_bytes"] / rec["task_payload_cases"] * cases
+    transfer = plan_bytes / bandwidth
     join = min(r["sweep_cluster"]["total_s"] - r["sweep_cluster"]["sim_s"]
                for r in rec["rounds"]) / n * cases
     return {"cases": cases, "cores": cores, "chunk": chunk, "tasks": tasks,
-            "cpu_s_per_case": cpu_case, "compute_s": compute,
+            "planning_s": planning, "cpu_s_per_case": cpu_case, "compute_s": compute,
             "per_task_overhead_ms": overhead_ms, "task_overhead_s": overhead,
-            "plan_bytes": plan_bytes, "scatter_s": scatter, "bandwidth_bytes_per_s": bandwidth,
-            "join_and_map_s": join, "total_s": compute + overhead + scatter + join,
+            "plan_bytes": plan_bytes, "transfer_s": transfer,
+            "bandwidth_bytes_per_s": bandwidth, "join_and_map_s": join,
+            "total_s": planning + compute + overhead + transfer + join,
             "one_core_s": cases * cpu_case}
 
 
