@@ -134,9 +134,14 @@ def run(cases: int = 10_000, duration: float = 5.0, workers: int = 2, chunk: int
     cloudpickle.register_pickle_by_value(sys.modules[__name__])   # the tasks above
     t_start = time.perf_counter()
     sets = [f"duration={float(duration)!r}"]
+    small = max(1, cases // 10)          # planning's per-case slope: two sizes
+    t0 = time.perf_counter()
+    plan_sweep(SCENARIO, sets=sets, monte_carlo=small, seed=0)
+    small_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     plan = plan_sweep(SCENARIO, sets=sets, monte_carlo=cases, seed=0)
     plan_s = time.perf_counter() - t0
+    slope = max(0.0, (plan_s - small_s) / max(1, cases - small))
     chunks = _chunks(plan, chunk)
     b0 = plan.combo_batch
     steps = int(b0.n_steps) * len(plan)
@@ -151,7 +156,8 @@ def run(cases: int = 10_000, duration: float = 5.0, workers: int = 2, chunk: int
         "in_process_numba_threads": numba.get_num_threads(),
         "cores": len(os.sched_getaffinity(0)), "loadavg": {"before": _loadavg()},
         # the command's serial planning, and what one sweep task carries (Plan.take)
-        "plan_s": plan_s, "plan_s_per_case": plan_s / len(plan),
+        "plan_s": plan_s, "plan_s_per_case": slope,
+        "plan_fixed_s": max(0.0, plan_s - slope * cases),
         "task_payload_bytes": len(cloudpickle.dumps(plan.take(chunks[0]))),
         "task_payload_cases": len(chunks[0]),
         "rounds": []}
@@ -281,8 +287,8 @@ def best_of(rec: dict) -> dict:
 def estimate(rec: dict, cases: float = 1e6, cores: int = 100, chunk: int = 256,
              bandwidth: float = 1e9) -> dict:
     """The paper estimate of a ``cases`` study on ``cores`` single-threaded
-    workers (a core each): the command's planning (measured per case,
-    serial), the sweep chunks' measured CPU time per case, the measured
+    workers (a core each): the command's planning (its fixed part and its
+    per-case slope, measured at two sizes; serial), the sweep chunks' measured CPU time per case, the measured
     per-task overhead (the larger of the no-op and the kernel-task figures),
     the tasks' own plans (``Plan.take``: measured bytes per case, each sent
     once) at ``bandwidth`` bytes/s, and the command's final join and map
@@ -292,7 +298,7 @@ def estimate(rec: dict, cases: float = 1e6, cores: int = 100, chunk: int = 256,
     tasks = -(-int(cases) // chunk)
     overhead_ms = max(max(r["kernel_cluster"]["per_task_overhead_ms"] for r in rec["rounds"]),
                       rec["noop"]["per_task_ms"])
-    planning = rec["plan_s_per_case"] * cases
+    planning = rec["plan_fixed_s"] + rec["plan_s_per_case"] * cases
     compute = cases * cpu_case / cores
     overhead = tasks * overhead_ms / 1e3 / cores
     plan_bytes = rec["task_payload_bytes"] / rec["task_payload_cases"] * cases

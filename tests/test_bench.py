@@ -128,7 +128,8 @@ def test_dask_scaling_quick(tmp_path):
     assert _positive(d["noop"]["per_task_ms"]) and _positive(d["plan_pickled_bytes"])
     e = d["estimate"]
     assert e["tasks"] == -(-1_000_000 // 256)
-    assert _positive(d["plan_s_per_case"]) and _positive(d["task_payload_bytes"])
+    assert _positive(d["plan_s"]) and d["plan_s_per_case"] >= 0
+    assert _positive(d["task_payload_bytes"])
     assert e["total_s"] == pytest.approx(e["planning_s"] + e["compute_s"] + e["task_overhead_s"]
                                          + e["transfer_s"] + e["join_and_map_s"])
     assert e["transfer_s"] == pytest.approx(1e6 * d["task_payload_bytes"]
