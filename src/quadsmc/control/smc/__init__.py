@@ -4,15 +4,17 @@ physical-flight ASMC share one law (:mod:`.law`, as stages) and one layout
 
 from ..base import ControllerSpec
 from .config import (ClaimsASMC, ClassicalSMC, DobASMC, PhysicalASMC, SlidingModeParams,
-                     ThesisASMC, pack_sliding_mode)
+                     ThesisASMC, pack_claims, pack_sliding_mode)
 from .layout import INFO, INFO_DHAT, PARAMS, STATE
 from .law import sliding_mode_step
+from .takeoff import TAKEOFF_INFO, TAKEOFF_PARAMS, TAKEOFF_STATE, takeoff_step
 
 
 def _spec(name: str, description: str, model, tunable, presets, **extra) -> ControllerSpec:
     return ControllerSpec(name=name, description=description, params_model=model,
-                          params=PARAMS, state=STATE, info=extra.pop("info", INFO),
-                          pack=pack_sliding_mode, step=sliding_mode_step, tunable=tunable,
+                          params=extra.pop("params", PARAMS), state=extra.pop("state", STATE),
+                          info=extra.pop("info", INFO), pack=extra.pop("pack", pack_sliding_mode),
+                          step=extra.pop("step", sliding_mode_step), tunable=tunable,
                           presets=presets, **extra)
 
 
@@ -39,12 +41,14 @@ DOB_ASMC = _spec("dob-asmc",
 CLAIMS_DOB = {"wn": {"phi": 47.0782, "theta": 47.0782, "psi": 34.7895, "z": 47.0782},
               "reaction": True}
 ASMC_CLAIMS = _spec("asmc-claims",
-                    "the claims configuration: dob-asmc with per-channel prefilters, a "
-                    "yaw command shaped for the reaction torque, an observer that models it "
-                    "(docs/claims-config.md)",
+                    "the claims configuration: a time-optimal take-off, then dob-asmc with "
+                    "per-channel prefilters, a yaw command shaped for the reaction torque, an "
+                    "observer that models it (docs/claims-config.md)",
                     ClaimsASMC, ("lam", "kp", "ki", "beta"),
-                    {"gains": "claims", "options": "claims", "estimator": "dob, wn = 47 (yaw 35), reaction torque modelled"},
-                    info=INFO_DHAT, estimator="dob",
+                    {"gains": "claims", "options": "claims", "takeoff": "on (control/smc/takeoff.py)",
+                     "estimator": "dob, wn = 47 (yaw 35), reaction torque modelled"},
+                    params=TAKEOFF_PARAMS, state=TAKEOFF_STATE, info=TAKEOFF_INFO,
+                    pack=pack_claims, step=takeoff_step, estimator="dob",
                     estimator_defaults=CLAIMS_DOB)
 
 __all__ = ["ASMC", "SMC", "ASMC_PHYSICAL", "ASMC_CLAIMS", "DOB_ASMC", "SlidingModeParams"]

@@ -84,7 +84,29 @@ OPTION_PRESETS["claims"] = {
     "mass_scaling": {"floor": 0.165, "knee": 0.8797, "xy": True},
     "torque_cap": 0.9, "filter_wn": 54.1421, "yaw_reaction": 0.6045,
 }
-_OFFABLE = ("options", "liftoff", "mass", "mass_scaling", "antiwindup", "torque_cap", "prefilter")
+_OFFABLE = ("options", "liftoff", "mass", "mass_scaling", "antiwindup", "torque_cap", "prefilter",
+            "takeoff")
+
+
+class Takeoff(_Options):
+    """The time-optimal take-off in front of the law (asmc-claims only;
+    control/smc/takeoff.py, docs/claims-config.md "How C3 is met"): full
+    collective, a coast near free fall, a flare, then the hand-over."""
+
+    coast: float = Field(0.08, gt=0, lt=1, allow_inf_nan=False,
+                         description="coast thrust [fraction of the believed hover thrust]")
+    floor: float = Field(0.03, gt=0, lt=1, allow_inf_nan=False,
+                         description="lowest coast thrust of the guidance [fraction]")
+    aim: NonNegF = Field(0.003, description="apex aim below the z set-point [m]")
+    k_psi: PosF = Field(15.0, description="yaw law's position gain [1/s]")
+    w_att: PosF = Field(25.0, description="roll/pitch hold natural frequency [rad/s]")
+    check: PosF = Field(0.016, description="mass check: time after the start [s]")
+    tol: PosF = Field(0.5, description="mass check: allowed relative error of the climb "
+                                       "speed against the believed mass's")
+    min_climb: PosF = Field(0.3, description="shortest climb flown [m]; a smaller one, or a "
+                                             "start not at rest on the ground: the law alone")
+    flare: PosF = Field(3.0, description="flare length before the hand-over [motor time "
+                                         "constants]")
 
 
 class SlidingModeParams(BaseModel):
@@ -284,11 +306,31 @@ class DobASMC(PhysicalASMC):
 class ClaimsASMC(DobASMC):
     """The claims configuration (docs/claims-config.md): dob-asmc with the gains
     and options "claims" (the yaw command shaped for the rotors' reaction
-    torque) and an observer that models that torque; one gain set for the
-    nominal, wind and mass scenarios."""
+    torque), an observer that models that torque, and the time-optimal
+    take-off in front of it; one gain set for the nominal, wind and mass
+    scenarios."""
 
     name: Literal["asmc-claims"] = "asmc-claims"
     gains: str = Field("claims", description="gain preset")
     options: Literal["physical", "claims"] | None = Field("claims", description="named "
                                                                              "option preset")
+    takeoff: Takeoff | None = Field(Takeoff(), description="the time-optimal take-off "
+                                                           "(false: off)")
+
+
+def pack_claims(p: ClaimsASMC, model: Airframe) -> np.ndarray:
+    """The parameter vector of asmc-claims (``takeoff.TAKEOFF_PARAMS``): the
+    family's, then the take-off's (zeros when off)."""
+    from .takeoff import (C_TO_AIM, C_TO_CHECK, C_TO_COAST, C_TO_FLARE, C_TO_FLOOR,
+                          C_TO_KPSI, C_TO_MIN, C_TO_ON, C_TO_TOL, C_TO_WATT, TAKEOFF_PARAMS)
+    C = np.zeros(TAKEOFF_PARAMS.size)
+    C[:PARAMS.size] = pack_sliding_mode(p, model)
+    to = p.takeoff
+    if to is not None:
+        C[C_TO_ON] = 1.0
+        C[C_TO_COAST], C[C_TO_FLOOR], C[C_TO_AIM] = to.coast, to.floor, to.aim
+        C[C_TO_KPSI], C[C_TO_WATT] = to.k_psi, to.w_att
+        C[C_TO_CHECK], C[C_TO_TOL], C[C_TO_MIN] = to.check, to.tol, to.min_climb
+        C[C_TO_FLARE] = to.flare
+    return C
 
