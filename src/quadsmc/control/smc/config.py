@@ -91,22 +91,36 @@ _OFFABLE = ("options", "liftoff", "mass", "mass_scaling", "antiwindup", "torque_
 class Takeoff(_Options):
     """The time-optimal take-off in front of the law (asmc-claims only;
     control/smc/takeoff.py, docs/claims-config.md "How C3 is met"): full
-    collective, a coast near free fall, a flare, then the hand-over."""
+    collective, a coast near free fall pre-tilted for the horizontal catch, a
+    flare, then the hand-over.  Defaults: the values of the seeded search of
+    docs/claims-config.md (kept as found)."""
 
-    coast: float = Field(0.08, gt=0, lt=1, allow_inf_nan=False,
+    coast: float = Field(0.1031, gt=0, lt=1, allow_inf_nan=False,
                          description="coast thrust [fraction of the believed hover thrust]")
     floor: float = Field(0.03, gt=0, lt=1, allow_inf_nan=False,
                          description="lowest coast thrust of the guidance [fraction]")
-    aim: NonNegF = Field(0.003, description="apex aim below the z set-point [m]")
-    k_psi: PosF = Field(15.0, description="yaw law's position gain [1/s]")
-    w_att: PosF = Field(25.0, description="roll/pitch hold natural frequency [rad/s]")
-    check: PosF = Field(0.016, description="mass check: time after the start [s]")
-    tol: PosF = Field(0.5, description="mass check: allowed relative error of the climb "
-                                       "speed against the believed mass's")
+    aim: NonNegF = Field(0.0033, description="apex aim below the z set-point [m]")
+    k_psi: PosF = Field(33.785, description="yaw law's position gain [1/s]")
+    w_att: PosF = Field(18.9471, description="roll/pitch natural frequency [rad/s]")
+    check: PosF = Field(0.008, description="mass check: how long the wrapped law flies "
+                                           "first, on the ground [s]")
+    tol: PosF = Field(0.1, description="mass check: allowed error of the climb speed "
+                                       "against the believed mass's, relative (plus tol_v)")
+    tol_v: PosF = Field(0.003, description="mass check: allowed error of the climb speed, "
+                                           "absolute [m/s]")
     min_climb: PosF = Field(0.3, description="shortest climb flown [m]; a smaller one, or a "
                                              "start not at rest on the ground: the law alone")
-    flare: PosF = Field(3.0, description="flare length before the hand-over [motor time "
-                                         "constants]")
+    flare: PosF = Field(4.5202, description="flare length before the hand-over [motor time "
+                                            "constants]")
+    xy_rate: NonNegF = Field(5.8475, description="after the take-off: the x/y prefilter rate "
+                                                 "[rad/s] (0: the law's)")
+    torque_cap: NonNegF = Field(0.9512, description="after the take-off: the torque cap (0: "
+                                                    "the law's)")
+    hold_integral: NonNegF = Field(0.8, description="after the take-off: the x/y integrals "
+                                                    "held at 0 for this long [s]")
+    pre_tilt: NonNegF = Field(1.1596, description="pre-tilt in the coast: share of the "
+                                                  "catch's initial acceleration (0: level)")
+    pre_tilt_max: PosF = Field(0.8396, description="pre-tilt limit [rad]")
 
 
 class SlidingModeParams(BaseModel):
@@ -322,7 +336,9 @@ def pack_claims(p: ClaimsASMC, model: Airframe) -> np.ndarray:
     """The parameter vector of asmc-claims (``takeoff.TAKEOFF_PARAMS``): the
     family's, then the take-off's (zeros when off)."""
     from .takeoff import (C_TO_AIM, C_TO_CHECK, C_TO_COAST, C_TO_FLARE, C_TO_FLOOR,
-                          C_TO_KPSI, C_TO_MIN, C_TO_ON, C_TO_TOL, C_TO_WATT, TAKEOFF_PARAMS)
+                          C_TO_KPSI, C_TO_MIN, C_TO_ON, C_TO_PRE, C_TO_PRE_MAX, C_TO_TCAP,
+                          C_TO_TOLV, C_TO_TINT, C_TO_TOL,
+                          C_TO_WATT, C_TO_XY, TAKEOFF_PARAMS)
     C = np.zeros(TAKEOFF_PARAMS.size)
     C[:PARAMS.size] = pack_sliding_mode(p, model)
     to = p.takeoff
@@ -332,5 +348,7 @@ def pack_claims(p: ClaimsASMC, model: Airframe) -> np.ndarray:
         C[C_TO_KPSI], C[C_TO_WATT] = to.k_psi, to.w_att
         C[C_TO_CHECK], C[C_TO_TOL], C[C_TO_MIN] = to.check, to.tol, to.min_climb
         C[C_TO_FLARE] = to.flare
+        C[C_TO_XY], C[C_TO_TCAP], C[C_TO_TINT] = to.xy_rate, to.torque_cap, to.hold_integral
+        C[C_TO_PRE], C[C_TO_PRE_MAX], C[C_TO_TOLV] = to.pre_tilt, to.pre_tilt_max, to.tol_v
     return C
 

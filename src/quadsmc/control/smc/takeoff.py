@@ -72,11 +72,15 @@ from __future__ import annotations
 import math
 
 from ...jit import Layout, jitable
-from ...params import A_B, A_D, A_G, A_IM, A_IXX, A_IYY, A_IZZ, A_L, A_M, A_TAU, A_WMAX
+from ...params import A_B, A_D, A_G, A_GC, A_GK, A_IM, A_IXX, A_IYY, A_IZZ, A_L, A_M, A_TAU, A_WMAX
 from ...reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
-from ...state import DPHI, DPSI, DTHETA, DX, DY, DZ, PHI, PSI, THETA, Z
+from ...state import DPHI, DPSI, DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z
 from ..base import N_OUT, OUT_PHI_REF, OUT_THETA_REF
-from .layout import (INFO_DHAT, I_MHAT, PARAMS, S_AIR, S_FILT, S_FLAG, S_ID_M, S_MHAT,
+from ...state import CH_X, CH_Y
+from ...model.dynamics import body_rates
+from .layout import (C_PREFILTER, C_TCAP, INFO_DHAT, I_MHAT, PARAMS, S_AIR, S_DDE0, S_FILT,
+                     S_FLAG,
+                     S_INT, S_ID_M, S_MHAT,
                      S_STARTED, S_T0XY, S_U4F, STATE)
 from .law import sliding_mode_step, start
 
@@ -98,14 +102,22 @@ TAKEOFF_PARAMS = Layout(
     ("to_tol", 1),         # the mass check: allowed relative speed error
     ("to_min", 1),         # shortest climb flown [m] (smaller: the wrapped law)
     ("to_flare", 1),       # flare length before the hand-over [multiples of tau]
+    ("to_xy", 1),          # after the take-off: the x/y prefilter rate [rad/s] (0: the law's)
+    ("to_tcap", 1),        # after the take-off: the torque cap (0: the law's)
+    ("to_tint", 1),        # after the take-off: x/y integrals held for this long [s]
+    ("to_pre", 1),         # pre-tilt: share of the catch's initial acceleration (0: level)
+    ("to_pre_max", 1),     # pre-tilt limit [rad]
+    ("to_tolv", 1),        # the mass check: allowed absolute speed error [m/s]
 )
 (C_TO_ON, C_TO_COAST, C_TO_FLOOR, C_TO_AIM, C_TO_KPSI, C_TO_WATT, C_TO_CHECK, C_TO_TOL,
- C_TO_MIN, C_TO_FLARE) = TAKEOFF_PARAMS.starts(
+ C_TO_MIN, C_TO_FLARE, C_TO_XY, C_TO_TCAP, C_TO_TINT) = TAKEOFF_PARAMS.starts(
     "to_on", "to_coast", "to_floor", "to_aim", "to_kpsi", "to_watt", "to_check", "to_tol",
-    "to_min", "to_flare")
+    "to_min", "to_flare", "to_xy", "to_tcap", "to_tint")
+C_TO_PRE, C_TO_PRE_MAX, C_TO_TOLV = TAKEOFF_PARAMS.starts("to_pre", "to_pre_max", "to_tolv")
 
 #: phases (slot ``to_phase``)
-PH_IDLE, PH_BOOST, PH_COAST, PH_FLARE, PH_HANDED, PH_WRAPPED = 0.0, 1.0, 2.0, 3.0, 4.0, 5.0
+PH_IDLE, PH_PROBE, PH_BOOST, PH_COAST, PH_FLARE, PH_HANDED, PH_WRAPPED = (
+    0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
 
 TAKEOFF_STATE = Layout(
     *_blocks(STATE),
@@ -115,10 +127,13 @@ TAKEOFF_STATE = Layout(
     ("to_w", ("w1", "w2", "w3", "w4")),     # the commanded speeds through the motors' lag
     ("to_wc", ("w1", "w2", "w3", "w4")),    # the speeds commanded last [rad/s]
     ("to_v", 1),           # vertical speed a vehicle of the believed mass would have
+    ("to_z", 1),           # and its height [m]
     ("to_u4", 1),          # the yaw drag torque commanded last [N m]
+    ("to_th", 1),          # hand-over time [s]
 )
-(S_TO_PHASE, S_TO_T0, S_TO_TF, S_TO_W, S_TO_WC, S_TO_V, S_TO_U4) = TAKEOFF_STATE.starts(
-    "to_phase", "to_t0", "to_tf", "to_w", "to_wc", "to_v", "to_u4")
+(S_TO_PHASE, S_TO_T0, S_TO_TF, S_TO_W, S_TO_WC, S_TO_V, S_TO_Z, S_TO_U4,
+ S_TO_TH) = TAKEOFF_STATE.starts("to_phase", "to_t0", "to_tf", "to_w", "to_wc", "to_v", "to_z",
+                                 "to_u4", "to_th")
 
 TAKEOFF_INFO = Layout(*_blocks(INFO_DHAT), ("phase", 1))
 I_PHASE, = TAKEOFF_INFO.starts("phase")
@@ -172,6 +187,21 @@ def after_period(z, v, w, u, dtc, m, b, g, tau):
 
 
 @jitable
+def ground_climb(z, v, f0, f1, m, g, k, c, dtc):
+    """The vertical state one period on, of a vehicle of mass m under a thrust
+    going from f0 to f1 [N], on the spring-damper ground contact
+    (model/dynamics.ground_force; eight sub-steps: the contact is stiff)."""
+    h = dtc / 8.0
+    for i in range(8):
+        f = f0 + (f1 - f0) * (i + 0.5) / 8.0
+        fg = max(-k * z - c * v, 0.0) if z < 0.0 else 0.0
+        a = (f + fg) / m - g
+        z += h * v + 0.5 * h * h * a
+        v += h * a
+    return z, v
+
+
+@jitable
 def pair_speeds(T, Om, b, W):
     """Squared speeds (s_a of rotors 1, 3; s_b of 2, 4) for the total thrust T
     and Omega = 2 (w_b - w_a): 2 b (w_a^2 + w_b^2) = T (the collective rises
@@ -192,15 +222,10 @@ def pair_speeds(T, Om, b, W):
 @jitable
 def split(s, dd, W):
     """A pair's squared speeds (s + dd/2, s - dd/2) within [0, W], the
-    difference kept where the range allows."""
-    hi = s + 0.5 * abs(dd)
-    lo = s - 0.5 * abs(dd)
-    if hi > W:
-        lo -= hi - W
-        hi = W
-    if lo < 0.0:
-        hi = min(hi - lo, W)
-        lo = 0.0
+    difference cut where the range does not allow it: the pair's thrust (the
+    collective of the climb) comes first."""
+    h = min(0.5 * abs(dd), s, W - s)     # the pair's sum (its thrust) kept
+    hi, lo = s + h, s - h
     if dd >= 0.0:
         return hi, lo
     return lo, hi
@@ -212,9 +237,12 @@ def takeoff_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
     sliding-mode law (the contract of :func:`quadsmc.control.base.step_signature`)."""
     info = out[N_OUT:]
     ph = cs[S_TO_PHASE]
-    if C[C_TO_ON] == 0.0 or ph >= PH_HANDED:
+    if C[C_TO_ON] == 0.0 or ph == PH_WRAPPED:
         sliding_mode_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out)
         info[I_PHASE] = ph
+        return
+    if ph == PH_HANDED:
+        after_takeoff(t, dtc, obs, Om, dhat, sat, R, C, cs, out)
         return
     m, b, g, tau, W = C[A_M], C[A_B], C[A_G], max(C[A_TAU], 1e-4), C[A_WMAX] ** 2
     L, d, Im = C[A_L], C[A_D], C[A_IM]
@@ -224,6 +252,9 @@ def takeoff_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
     z, v = obs[Z], obs[DZ]
     # the commanded speeds through the motors' lag (rotors at rest at the start)
     keep = math.exp(-dtc / tau)
+    msq_prev = 0.0
+    for i in range(4):
+        msq_prev += cs[S_TO_W + i] * cs[S_TO_W + i]
     for i in range(4):
         wl = cs[S_TO_W + i]
         cs[S_TO_W + i] = cs[S_TO_WC + i] + (wl - cs[S_TO_WC + i]) * keep
@@ -234,23 +265,41 @@ def takeoff_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
     thrust = b * msq
     if ph == PH_IDLE:
         at_rest = abs(v) < 0.05 and abs(obs[DX]) < 0.05 and abs(obs[DY]) < 0.05
+        cs[S_TO_T0], cs[S_TO_V], cs[S_TO_Z] = t, v, z
         if not (zr - z >= C[C_TO_MIN] and at_rest and z < 0.05):
             start_wrapped(t, dtc, obs, Om, dhat, sat, R, C, cs, out, False, 0.0)
             return
-        cs[S_TO_PHASE], cs[S_TO_T0], cs[S_TO_V] = PH_BOOST, t, 0.0
-        ph = PH_BOOST
+        cs[S_TO_PHASE] = ph = PH_PROBE
+    if ph == PH_PROBE:
+        # the mass check: the wrapped law flies its own first updates while
+        # the climb a vehicle of the believed mass would make with that
+        # thrust on the believed ground contact (spring-damper,
+        # model/dynamics.ground_force) is compared with the one measured; a
+        # vehicle that differs keeps the wrapped law: its flight is the law's
+        if t > cs[S_TO_T0]:
+            cs[S_TO_Z], cs[S_TO_V] = ground_climb(cs[S_TO_Z], cs[S_TO_V], b * msq_prev, b * msq,
+                                                  m, g, C[A_GK], C[A_GC], dtc)
+            if abs(v - cs[S_TO_V]) > C[C_TO_TOLV] + C[C_TO_TOL] * abs(cs[S_TO_V]):
+                cs[S_TO_PHASE] = PH_WRAPPED
+                sliding_mode_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out)
+                out[N_OUT + I_PHASE] = PH_WRAPPED
+                return
+        if t - cs[S_TO_T0] < C[C_TO_CHECK] - 0.5 * dtc:
+            sliding_mode_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out)
+            # the speeds it commands (plus mixer 3.32 inverted), for the lag model
+            U1, U2, U3, U4 = out[0], out[1], out[2], out[3]
+            c0, cr, cy = U1 / (4.0 * b), 1.0 / (2.0 * b * L), U4 / (4.0 * d)
+            cs[S_TO_WC] = math.sqrt(min(max(c0 + U3 * cr - cy, 0.0), W))
+            cs[S_TO_WC + 1] = math.sqrt(min(max(c0 - U2 * cr + cy, 0.0), W))
+            cs[S_TO_WC + 2] = math.sqrt(min(max(c0 - U3 * cr - cy, 0.0), W))
+            cs[S_TO_WC + 3] = math.sqrt(min(max(c0 + U2 * cr + cy, 0.0), W))
+            out[N_OUT + I_PHASE] = PH_PROBE
+            return
+        cs[S_TO_PHASE] = ph = PH_BOOST
     wh = math.sqrt(m * g / (4.0 * b))
     wc = wh * math.sqrt(C[C_TO_COAST])
     tilt = max(math.cos(obs[PHI]) * math.cos(obs[THETA]), 0.5)
     if ph == PH_BOOST:
-        # the mass check: the speed a vehicle of the believed mass would have
-        cs[S_TO_V] = max(cs[S_TO_V] + dtc * (thrust / m - g), 0.0)
-        vp, tol = cs[S_TO_V], C[C_TO_TOL]
-        late = t - cs[S_TO_T0] >= C[C_TO_CHECK]
-        if v > (1.0 + tol) * vp + 0.1 or (late and (v < (1.0 - tol) * vp
-                                                     or v > (1.0 + tol) * vp)):
-            start_wrapped(t, dtc, obs, Om, dhat, sat, R, C, cs, out, False, thrust)
-            return
         u = math.sqrt(W)
         z1, v1, w1 = after_period(z, v, w_eff, u, dtc, m, b, g, tau)
         if final_height(z1, v1, w1, wc, wh, m, b, g, tau) >= aim:
@@ -290,15 +339,21 @@ def takeoff_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
     # yaw: the rotors' momentum sets the rate (module docstring)
     psr, dpsr, ddpsr = ref_eval(R, REF_PSI, t)
     r_des = dpsr + tau * ddpsr + C[C_TO_KPSI] * (psr - obs[PSI])
-    P = Izz * obs[DPSI] - Im * Om
+    # body yaw rates (the vehicle may be tilted: pre-tilt)
+    r_body = body_rates(obs[PHI], obs[THETA], obs[DPHI], obs[DTHETA], obs[DPSI])[2]
+    r_des = body_rates(obs[PHI], obs[THETA], obs[DPHI], obs[DTHETA], r_des)[2]
+    P = Izz * r_body - Im * Om
     Om_cmd = (Izz * r_des - P - cs[S_TO_U4] * tau) / Im
+    ph_d, th_d = 0.0, 0.0
+    if C[C_TO_PRE] > 0.0 and cs[S_TO_PHASE] >= PH_COAST:
+        ph_d, th_d = pre_tilt(t, obs, R, C, v, thrust * tilt / m - g, tau)
     # roll, pitch level (gyroscopic terms of 3.26-3.27 cancelled)
     wa_ = C[C_TO_WATT]
     dphi, dtheta, dpsi = obs[DPHI], obs[DTHETA], obs[DPSI]
     f_phi = (Iyy - Izz) / Ixx * dtheta * dpsi + Im / Ixx * dtheta * Om
     f_theta = (Izz - Ixx) / Iyy * dphi * dpsi - Im / Iyy * dphi * Om
-    U2 = Ixx * (-wa_ * wa_ * obs[PHI] - 2.0 * wa_ * dphi - f_phi)
-    U3 = Iyy * (-wa_ * wa_ * obs[THETA] - 2.0 * wa_ * dtheta - f_theta)
+    U2 = Ixx * (wa_ * wa_ * (ph_d - obs[PHI]) - 2.0 * wa_ * dphi - f_phi)
+    U3 = Iyy * (wa_ * wa_ * (th_d - obs[THETA]) - 2.0 * wa_ * dtheta - f_theta)
     sa, sb = pair_speeds(T, Om_cmd, b, W)
     s1, s3 = split(sa, U3 / (b * L), W)      # U3 = b L (w1^2 - w3^2)
     s4, s2 = split(sb, U2 / (b * L), W)      # U2 = b L (w4^2 - w2^2)
@@ -309,11 +364,56 @@ def takeoff_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
     cs[S_TO_U4] = out[3]
     cs[S_TO_WC], cs[S_TO_WC + 1] = math.sqrt(s1), math.sqrt(s2)
     cs[S_TO_WC + 2], cs[S_TO_WC + 3] = math.sqrt(s3), math.sqrt(s4)
-    out[OUT_PHI_REF], out[OUT_THETA_REF] = 0.0, 0.0
+    out[OUT_PHI_REF], out[OUT_THETA_REF] = ph_d, th_d
     for i in range(N_OUT, out.size):
         out[i] = 0.0
     info[I_MHAT] = m
     info[I_PHASE] = cs[S_TO_PHASE]
+
+
+@jitable
+def pre_tilt(t, obs, R, C, v, acc, tau):
+    """The attitude that the catch after the hand-over starts with (roll,
+    pitch [rad]): a share of the initial acceleration that gives the catch's
+    triple-pole prefilter (rate w) no initial jerk, a0 = r'' + w e' + w^2 e / 3
+    per axis of the errors e, e' expected at the hand-over (t_h: the coast's
+    remaining time at its present deceleration, plus the flare).  Tilting
+    during the coast costs nothing (the thrust is small) and a tilt rate given
+    while the rotors are still fast carries the vehicle round."""
+    w = C[C_TO_XY] if C[C_TO_XY] > 0.0 else C[C_PREFILTER]
+    t_h = t + max(v, 0.0) / max(-acc, 1.0) + C[C_TO_FLARE] * tau
+    r, dr, ddr = ref_eval(R, REF_X, t_h)
+    ax = C[C_TO_PRE] * (ddr + w * (dr - obs[DX]) + w * w * (r - obs[X]) / 3.0)
+    r, dr, ddr = ref_eval(R, REF_Y, t_h)
+    ay = C[C_TO_PRE] * (ddr + w * (dr - obs[DY]) + w * w * (r - obs[Y]) / 3.0)
+    g = C[A_G]
+    tx, ty = ax / g, ay / g
+    n = math.sqrt(tx * tx + ty * ty)
+    lim = C[C_TO_PRE_MAX]
+    if n > lim:
+        tx, ty = tx * lim / n, ty * lim / n
+    cps, sps = math.cos(obs[PSI]), math.sin(obs[PSI])
+    # x'' ~ g (theta cos psi + phi sin psi), y'' ~ g (theta sin psi - phi cos psi)
+    return tx * sps - ty * cps, tx * cps + ty * sps
+
+
+@jitable
+def after_takeoff(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
+    """The wrapped law after a take-off: its x/y prefilter rate and torque cap
+    as the take-off's options set them (the catch of the horizontal errors
+    the climb left; the law's own values restored after the update), and its
+    x/y integrals held at 0 while the catch runs (conditional integration:
+    the catch's transient is not an offset to integrate)."""
+    keep_xy, keep_cap = C[C_PREFILTER], C[C_TCAP]
+    if C[C_TO_XY] > 0.0:
+        C[C_PREFILTER] = C[C_TO_XY]
+    if C[C_TO_TCAP] > 0.0:
+        C[C_TCAP] = C[C_TO_TCAP]
+    sliding_mode_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out)
+    C[C_PREFILTER], C[C_TCAP] = keep_xy, keep_cap
+    if t - cs[S_TO_TH] < C[C_TO_TINT]:
+        cs[S_INT + CH_X], cs[S_INT + CH_Y] = 0.0, 0.0
+    out[N_OUT + I_PHASE] = PH_HANDED
 
 
 @jitable
@@ -332,9 +432,18 @@ def start_wrapped(t, dtc, obs, Om, dhat, sat, R, C, cs, out, fast, thrust):
         cs[S_FILT], cs[S_FILT + 1] = obs[PHI], obs[DPHI]
         cs[S_FILT + 2], cs[S_FILT + 3] = obs[THETA], obs[DTHETA]
         cs[S_STARTED], cs[S_AIR], cs[S_T0XY] = 1.0, 1.0, t
+        # the catch starts from the vehicle's horizontal acceleration (tilt)
+        f_m = thrust / cs[S_MHAT] if cs[S_MHAT] > 0.0 else 0.0
+        cph, sph = math.cos(obs[PHI]), math.sin(obs[PHI])
+        cth, sth = math.cos(obs[THETA]), math.sin(obs[THETA])
+        cps, sps = math.cos(obs[PSI]), math.sin(obs[PSI])
+        cs[S_DDE0] = ddxr - f_m * (cph * sth * cps + sph * sps)
+        cs[S_DDE0 + 1] = ddyr - f_m * (cph * sth * sps - sph * cps)
         cs[S_ID_M] = cs[S_MHAT]
         cs[S_U4F] = cs[S_TO_U4]
-        cs[S_TO_PHASE] = PH_HANDED
+        cs[S_TO_PHASE], cs[S_TO_TH] = PH_HANDED, t
+        after_takeoff(t, dtc, obs, Om, dhat, sat, R, C, cs, out)
+        return
     else:
         cs[S_FLAG] = thrust
         cs[S_TO_PHASE] = PH_WRAPPED
