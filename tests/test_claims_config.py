@@ -4,9 +4,9 @@ as ``quadsmc reproduce`` (studies/claims.py, through reproduce.claim_view).
 
 Each test asserts a claim's figure at its band (the claim's own threshold);
 the margin the measured figure leaves is stated beside each one in
-docs/claims-config.md.  C3 does not hold for this configuration: the test
-checks the measured settling time against the physical lower bound of a climb
-on this airframe (quadsmc.model.limits), the figure that shows why.
+docs/claims-config.md.  C3 holds through the take-off supervisor
+(control/smc/takeoff.py); its test also checks the figure against the
+physical lower bound of a climb on this airframe (quadsmc.model.limits).
 """
 from __future__ import annotations
 
@@ -93,14 +93,19 @@ def test_c9_to_c12_hold(rows, cid):
     assert rows[0][cid]["verdict"] == cl.HOLDS, rows[0][cid]["value"]
 
 
+def test_c3_altitude_settles_within_half_a_second(rows):
+    assert _n(rows, "C3")["z_settling_s"] <= 0.5
+
+
 def test_c3_no_faster_than_the_climb_bound(rows):
     """z cannot settle before a rest-to-rest climb of 1 m can end on this
     airframe (full rotor speed, then rotors off, 20 ms motors): the bound of
-    quadsmc.model.limits, 0.42 s to the 2 % band."""
+    quadsmc.model.limits, 0.42 s to the 2 % band; the take-off's coast keeps
+    10 % of hover thrust (0.445 s with 10 %, docs/claims-config.md)."""
     from quadsmc.model.limits import climb_bound
     bound = climb_bound(airframe("thesis-table-5.1"), tau=0.02, floor=0.0)["band_entry_s"]
     assert 0.40 < bound < 0.45
-    assert _n(rows, "C3")["z_settling_s"] > bound
+    assert bound < _n(rows, "C3")["z_settling_s"] <= 0.5
 
 
 def test_no_rotor_pinned_over_5_percent_of_a_nominal_flight(rows):

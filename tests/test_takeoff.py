@@ -13,7 +13,8 @@ from helpers import compiled_vs_plain
 from quadsmc.control import CONTROLLERS
 from quadsmc.control.smc.config import ClaimsASMC, DobASMC, Takeoff, pack_claims, pack_sliding_mode
 from quadsmc.control.smc.layout import INFO_DHAT, PARAMS, STATE
-from quadsmc.control.smc.takeoff import (PH_BOOST, PH_COAST, PH_FLARE, PH_HANDED, PH_WRAPPED,
+from quadsmc.control.smc.takeoff import (PH_BOOST, PH_COAST, PH_FLARE, PH_HANDED, PH_PROBE,
+                                         PH_WRAPPED,
                                          TAKEOFF_INFO, TAKEOFF_PARAMS, TAKEOFF_STATE)
 from quadsmc.params import airframe
 from quadsmc.scenarios import load, simulate
@@ -21,11 +22,12 @@ from quadsmc.scenarios.build import build_batch
 from quadsmc.sim.runner import run_batch_full
 
 AF = airframe("thesis-table-5.1")
-ON = Takeoff()    # the option's defaults, named here so the tests fly the take-off
+ON = Takeoff()    # the option's defaults (asmc-claims flies them)
 
 
 def _on(sets=()):
-    return ["controller.takeoff.coast=0.08", *sets] if ClaimsASMC().takeoff is None else list(sets)
+    assert ClaimsASMC().takeoff == ON
+    return list(sets)
 
 
 def test_layouts_extend_the_family_at_its_offsets():
@@ -68,15 +70,15 @@ def test_off_it_flies_as_the_wrapped_law():
     cols = [c for c in b.data.columns if c in a.data.columns]
     assert len(cols) == len(b.data.columns)
     np.testing.assert_array_equal(a.data[cols].to_numpy(), b.data[cols].to_numpy())
-    assert (a.data["phase"] == PH_WRAPPED).all()
+    assert (a.data["phase"] == 0.0).all()
 
 
 def test_compiled_equals_plain_python_through_every_phase():
-    sc = load("claims-nominal", sets=["duration=0.62", "log_dt=0.002"] + _on())
+    sc = load("claims-nominal", sets=["duration=0.7", "log_dt=0.002"] + _on())
     b = build_batch(sc)
     a, r, log = compiled_vs_plain(b)
     phases = set(np.unique(log[:, b.columns.index("phase")]))
-    assert {PH_BOOST, PH_COAST, PH_FLARE, PH_HANDED} <= phases
+    assert {PH_PROBE, PH_BOOST, PH_COAST, PH_FLARE, PH_HANDED} <= phases
 
 
 def test_two_halves_across_the_hand_over_equal_one_flight():
@@ -99,19 +101,24 @@ def test_the_climb_enters_the_band_before_half_a_second_without_overshoot():
     assert z.max() <= 1.001
     ph = d["phase"].to_numpy()
     order = [p for i, p in enumerate(ph) if i == 0 or p != ph[i - 1]]
-    assert order == [PH_BOOST, PH_COAST, PH_FLARE, PH_HANDED]
+    assert order == [PH_PROBE, PH_BOOST, PH_COAST, PH_FLARE, PH_HANDED]
     # the hand-over is bumpless in thrust: U1 within 10 % of m g either side
     i = int(np.argmax(ph == PH_HANDED))
     assert abs(d["U1"].iloc[i] - d["U1"].iloc[i - 1]) < 0.1 * AF.m * AF.g
 
 
-def test_the_mass_check_hands_other_masses_to_the_law_on_the_ground():
-    rs = simulate(load("claims-mass", sets=["duration=0.05"] + _on()))
-    for r in rs:
+def test_the_mass_check_leaves_other_masses_the_wrapped_laws_own_flight():
+    """A vehicle whose first 8 ms on the ground do not match the believed
+    mass keeps the wrapped law: its flight is, sample for sample, the flight
+    of the law alone (takeoff = false)."""
+    rs = simulate(load("claims-mass", sets=["duration=1.0"] + _on()))
+    off = simulate(load("claims-mass", sets=["duration=1.0", "controller.takeoff=false"]))
+    cols = [c for c in off[0].data.columns if c != "phase"]
+    for r, o in zip(rs, off):
         ph = r.data["phase"].to_numpy()
         if r.case == "m0.5":
-            assert PH_WRAPPED not in ph
-        else:
-            t = r.data["t"].to_numpy()
-            assert PH_WRAPPED in ph, r.case
-            assert t[np.argmax(ph == PH_WRAPPED)] <= 0.016, r.case
+            assert PH_WRAPPED not in ph and PH_HANDED in ph
+            continue
+        t = r.data["t"].to_numpy()
+        assert PH_WRAPPED in ph and t[np.argmax(ph == PH_WRAPPED)] <= 0.008, r.case
+        np.testing.assert_array_equal(r.data[cols].to_numpy(), o.data[cols].to_numpy())

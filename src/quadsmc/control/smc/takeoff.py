@@ -224,7 +224,7 @@ def split(s, dd, W):
     """A pair's squared speeds (s + dd/2, s - dd/2) within [0, W], the
     difference cut where the range does not allow it: the pair's thrust (the
     collective of the climb) comes first."""
-    h = min(0.5 * abs(dd), s, W - s)     # the pair's sum (its thrust) kept
+    h = max(min(0.5 * abs(dd), s, W - s), 0.0)     # the pair's sum (its thrust) kept
     hi, lo = s + h, s - h
     if dd >= 0.0:
         return hi, lo
@@ -354,9 +354,14 @@ def takeoff_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
     f_theta = (Izz - Ixx) / Iyy * dphi * dpsi - Im / Iyy * dphi * Om
     U2 = Ixx * (wa_ * wa_ * (ph_d - obs[PHI]) - 2.0 * wa_ * dphi - f_phi)
     U3 = Iyy * (wa_ * wa_ * (th_d - obs[THETA]) - 2.0 * wa_ * dtheta - f_theta)
-    sa, sb = pair_speeds(T, Om_cmd, b, W)
-    s1, s3 = split(sa, U3 / (b * L), W)      # U3 = b L (w1^2 - w3^2)
-    s4, s2 = split(sb, U2 / (b * L), W)      # U2 = b L (w4^2 - w2^2)
+    # squared speeds kept a hair inside [0, W] (1e-6 W): commands on the
+    # limits would make the actuator's saturation test a matter of rounding
+    Wi, s_lo = W * (1.0 - 1e-6), W * 1e-6
+    sa, sb = pair_speeds(T, Om_cmd, b, Wi)
+    s1, s3 = split(sa, U3 / (b * L), Wi)      # U3 = b L (w1^2 - w3^2)
+    s4, s2 = split(sb, U2 / (b * L), Wi)      # U2 = b L (w4^2 - w2^2)
+    s1, s2 = min(max(s1, s_lo), Wi), min(max(s2, s_lo), Wi)
+    s3, s4 = min(max(s3, s_lo), Wi), min(max(s4, s_lo), Wi)
     out[0] = b * (s1 + s2 + s3 + s4)
     out[1] = b * L * (s4 - s2)
     out[2] = b * L * (s1 - s3)
