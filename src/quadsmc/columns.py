@@ -98,6 +98,10 @@ def trajectory_columns(columns: tuple[str, ...] | None = None) -> dict[str, dict
                                                   f"the equivalent control"}
     out["saturated"] = {"unit": "0/1", "meaning": "1 where the actuator command was clipped "
                                                   "(rotor limits) at this sample"}
+    # asmc-claims' take-off supervisor (control/smc/takeoff.py)
+    out["phase"] = {"unit": "-", "meaning": "take-off phase: 0.5 probe (mass check), 1 boost, "
+                                            "2 coast, 3 flare, 4 handed over to the law, 5 the "
+                                            "law alone (0: take-off off)"}
     if columns is None:
         from .control.registry import CONTROLLERS
         columns = COMMON_COLUMNS + CONTROLLERS["asmc"].info.columns()

@@ -57,9 +57,10 @@ MODE_NOTES = {
     NEW: "the physical-flight ASMC (docs/physical-asmc.md) in physical mode: scenarios "
          "physical-nominal, -wind, -mass (0.1-7 kg), and classical SMC retuned to fly "
          "(physical-smc-*) for C9-C11",
-    CLAIMS_CFG: "the claims configuration asmc-claims (docs/claims-config.md: dob-asmc with "
-                "the gains and options \"claims\", the yaw command shaped for the rotors' "
-                "reaction torque, an observer that models it) in physical mode, one gain set: "
+    CLAIMS_CFG: "the claims configuration asmc-claims (docs/claims-config.md: a time-optimal "
+                "take-off supervisor, then dob-asmc with the gains and options \"claims\", the "
+                "yaw command shaped for the rotors' reaction torque, an observer that models it) "
+                "in physical mode, one gain set: "
                 "scenarios claims-nominal, -wind, -mass (0.1-7 kg); C9-C11 against the same "
                 "retuned classical SMC (physical-smc-*)",
     "ideal-literal": "ideal mode with Appendix B's literal outer loop "
