@@ -8,14 +8,28 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from helpers import compiled_vs_plain
+
 from quadsmc.control import CONTROLLERS
-from quadsmc.control.smc.config import ClaimsASMC, DobASMC, Takeoff, pack_claims, pack_sliding_mode
+from quadsmc.control.smc.config import (
+    ClaimsASMC,
+    DobASMC,
+    Takeoff,
+    pack_claims,
+    pack_sliding_mode,
+)
 from quadsmc.control.smc.layout import INFO_DHAT, PARAMS, STATE
-from quadsmc.control.smc.takeoff import (PH_BOOST, PH_COAST, PH_FLARE, PH_HANDED, PH_PROBE,
-                                         PH_WRAPPED,
-                                         TAKEOFF_INFO, TAKEOFF_PARAMS, TAKEOFF_STATE)
+from quadsmc.control.smc.takeoff import (
+    PH_BOOST,
+    PH_COAST,
+    PH_FLARE,
+    PH_HANDED,
+    PH_PROBE,
+    PH_WRAPPED,
+    TAKEOFF_INFO,
+    TAKEOFF_PARAMS,
+    TAKEOFF_STATE,
+)
 from quadsmc.params import airframe
 from quadsmc.scenarios import load, simulate
 from quadsmc.scenarios.build import build_batch
@@ -76,7 +90,7 @@ def test_off_it_flies_as_the_wrapped_law():
 def test_compiled_equals_plain_python_through_every_phase():
     sc = load("claims-nominal", sets=["duration=0.7", "log_dt=0.002"] + _on())
     b = build_batch(sc)
-    a, r, log = compiled_vs_plain(b)
+    _, _, log = compiled_vs_plain(b)
     phases = set(np.unique(log[:, b.columns.index("phase")]))
     assert {PH_PROBE, PH_BOOST, PH_COAST, PH_FLARE, PH_HANDED} <= phases
 

@@ -337,8 +337,7 @@ def pack_claims(p: ClaimsASMC, model: Airframe) -> np.ndarray:
     family's, then the take-off's (zeros when off)."""
     from .takeoff import (C_TO_AIM, C_TO_CHECK, C_TO_COAST, C_TO_FLARE, C_TO_FLOOR,
                           C_TO_KPSI, C_TO_MIN, C_TO_ON, C_TO_PRE, C_TO_PRE_MAX, C_TO_TCAP,
-                          C_TO_TOLV, C_TO_TINT, C_TO_TOL,
-                          C_TO_WATT, C_TO_XY, TAKEOFF_PARAMS)
+                          C_TO_TINT, C_TO_TOL, C_TO_TOLV, C_TO_WATT, C_TO_XY, TAKEOFF_PARAMS)
     C = np.zeros(TAKEOFF_PARAMS.size)
     C[:PARAMS.size] = pack_sliding_mode(p, model)
     to = p.takeoff

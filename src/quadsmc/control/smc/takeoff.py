@@ -6,27 +6,33 @@ decelerate the climb by at most g, so the fastest climb is bang-bang: every
 rotor at ``w_max`` for a few tens of milliseconds, then a coast near free fall
 (quadsmc.model.limits.climb_bound).  A smooth prefilter cannot do that: its
 deceleration must stay under g, which puts its 2 % time above 0.75 s.  This
-module flies the climb as a supervisor with four phases, then hands over,
-bumplessly, to the sliding-mode law it wraps (the parameter and state vectors
-of the family come first in this controller's, unchanged, so the wrapped law
-reads them at its own offsets):
+module flies the climb as a supervisor, then hands over, bumplessly, to the
+sliding-mode law it wraps (the parameter and state vectors of the family come
+first in this controller's, unchanged, so the wrapped law reads them at its
+own offsets):
 
+0. **probe** (``check``, 8 ms): the wrapped law flies its own first updates
+   while the mass is checked (below);
 1. **boost**: the collective at ``w_max``; at each update the apex that
    switching to the coast now would reach is computed (below), and in the
    update where it reaches the aim the collective is set, by bisection, to the
    speed that puts the apex exactly there (the 2 ms control period alone would
-   otherwise move the apex by up to 0.3 m: the climb gains 7 m/s in 40 ms);
+   otherwise move the apex by up to 0.3 m: the climb gains 7 m/s in 38 ms);
 2. **coast**: a small collective (``coast`` times hover thrust, enough for
    attitude and yaw authority), corrected by constant-deceleration guidance:
    the deceleration that takes the remaining velocity to the flare's entry
-   speed over the remaining distance;
+   speed over the remaining distance; the vehicle is tilted meanwhile toward
+   the horizontal catch that follows (``pre_tilt``: the acceleration that
+   gives the law's x/y prefilter no initial jerk, a0 = r'' + w e' + w^2 e/3);
 3. **flare**: hover thrust commanded; the 20 ms motors take the thrust back up
    (the flare's velocity loss and height gain have a closed form, below), and
    the vehicle arrives at the aim with speed and acceleration near zero;
 4. hand-over: the wrapped law starts from the vehicle's state (its
-   prefilters from the current errors, its command filter from the measured
-   attitude, its yaw command's shaping state from the yaw torque flown), so
-   nothing steps.
+   prefilters from the current errors, rates and horizontal acceleration, its
+   command filter from the measured attitude, its yaw command's shaping state
+   from the yaw torque flown), so nothing steps; for the catch its x/y
+   prefilter rate and torque cap are the take-off's and its x/y integrals are
+   held for a while (:func:`after_takeoff`).
 
 The vertical model (nominal mass m, thrust 4 b w^2 of the mean-square rotor
 speed w, first-order motors of time constant tau): after the collective
@@ -41,7 +47,7 @@ z - M/m + (v + I/m)^2 / (2 a_c).  The flare is the same transient with the
 sign turned: a hover command from the coast speed (Delta = w_h - w_c) takes
 off V_f = 4 b tau (2 w_h Delta - Delta^2/2) / m of velocity and adds
 Z_f = 4 b tau^2 (2 w_h Delta - Delta^2/4) / m of height: entered at v = V_f
-it ends at rest (5 mm and 0.2 m/s at 12 % hover thrust).
+it ends at rest (4.9 mm and 0.22 m/s at 10.3 % hover thrust).
 
 Yaw through the rotors' angular momentum.  With the rotors' momentum
 -Im Omega about body z (model/aero.py), the body's yaw obeys
@@ -53,18 +59,21 @@ spins P up quickly while the rotors are fast (the boost).  So the take-off's
 yaw law commands Omega: r_des = psi_ref' + k_psi (psi_ref - psi), and
 Omega = (Izz r_des - P - U4 tau) / Im with P = Izz r - Im Omega measured
 (Omega of the rotors as they turn), U4 tau the drag torque's momentum over
-one motor lag.  Roll and pitch are held level by a PD law with the rotors'
-gyroscopic terms cancelled, the horizontal loop is held (as the wrapped law
-does on the ground), and the speeds are set directly: the pair speeds
+one motor lag.  Roll and pitch follow the pre-tilt (level in the boost) by a
+PD law with the rotors' gyroscopic terms cancelled, the horizontal loop is
+held (as the wrapped law does on the ground), and the speeds are set directly: the pair speeds
 (w_a for rotors 1, 3 and w_b for 2, 4) from the collective and Omega, the
 roll and pitch torques as differences of squared speeds within each pair.
 
-Mass: the plan uses the mass the controller believes.  The climb is checked
-against it early in the boost (the vertical speed a vehicle of that mass
-would have, from the thrust of the lagged commanded speeds); a vehicle
-lighter or heavier than ``tol`` allows (or a start that is not at rest on
-the ground below its set-point) hands over at once to the wrapped law, which
-then flies its own smooth take-off with its lift-off mass identification.
+Mass: the plan uses the mass the controller believes.  In the probe the
+wrapped law flies; the supervisor integrates the vertical motion a vehicle of
+the believed mass would make under that thrust (the lagged commanded speeds)
+on the believed spring-damper ground contact and compares it with the
+measured vertical speed (``tol_v`` + ``tol`` of it).  A vehicle lighter or
+heavier (it sinks less or more into the contact, lifts earlier or later), or
+a start that is not at rest on the ground below its set-point, keeps the
+wrapped law: its flight is the law's own, with the law's smooth take-off and
+lift-off mass identification.
 """
 
 from __future__ import annotations
@@ -72,17 +81,59 @@ from __future__ import annotations
 import math
 
 from ...jit import Layout, jitable
-from ...params import A_B, A_D, A_G, A_GC, A_GK, A_IM, A_IXX, A_IYY, A_IZZ, A_L, A_M, A_TAU, A_WMAX
-from ...reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
-from ...state import DPHI, DPSI, DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z
-from ..base import N_OUT, OUT_PHI_REF, OUT_THETA_REF
-from ...state import CH_X, CH_Y
 from ...model.dynamics import body_rates
-from .layout import (C_PREFILTER, C_TCAP, INFO_DHAT, I_MHAT, PARAMS, S_AIR, S_DDE0, S_FILT,
-                     S_FLAG,
-                     S_INT, S_ID_M, S_MHAT,
-                     S_STARTED, S_T0XY, S_U4F, STATE)
+from ...params import (
+    A_B,
+    A_D,
+    A_G,
+    A_GC,
+    A_GK,
+    A_IM,
+    A_IXX,
+    A_IYY,
+    A_IZZ,
+    A_L,
+    A_M,
+    A_TAU,
+    A_WMAX,
+)
+from ...reference import REF_PSI, REF_X, REF_Y, REF_Z, ref_eval
+from ...state import (
+    CH_X,
+    CH_Y,
+    DPHI,
+    DPSI,
+    DTHETA,
+    DX,
+    DY,
+    DZ,
+    PHI,
+    PSI,
+    THETA,
+    X,
+    Y,
+    Z,
+)
+from ..base import N_OUT, OUT_PHI_REF, OUT_THETA_REF
 from .law import sliding_mode_step, start
+from .layout import (
+    C_PREFILTER,
+    C_TCAP,
+    I_MHAT,
+    INFO_DHAT,
+    PARAMS,
+    S_AIR,
+    S_DDE0,
+    S_FILT,
+    S_FLAG,
+    S_ID_M,
+    S_INT,
+    S_MHAT,
+    S_STARTED,
+    S_T0XY,
+    S_U4F,
+    STATE,
+)
 
 
 def _blocks(layout: Layout):
@@ -247,7 +298,7 @@ def takeoff_step(t, dtc, obs, Om, dhat, sat, R, C, cs, out):
     m, b, g, tau, W = C[A_M], C[A_B], C[A_G], max(C[A_TAU], 1e-4), C[A_WMAX] ** 2
     L, d, Im = C[A_L], C[A_D], C[A_IM]
     Ixx, Iyy, Izz = C[A_IXX], C[A_IYY], C[A_IZZ]
-    zr, dzr, ddzr = ref_eval(R, REF_Z, t)
+    zr = ref_eval(R, REF_Z, t)[0]
     aim = zr - C[C_TO_AIM]
     z, v = obs[Z], obs[DZ]
     # the commanded speeds through the motors' lag (rotors at rest at the start)
@@ -440,7 +491,7 @@ def start_wrapped(t, dtc, obs, Om, dhat, sat, R, C, cs, out, fast, thrust):
         # the catch starts from the vehicle's horizontal acceleration (tilt)
         f_m = thrust / cs[S_MHAT] if cs[S_MHAT] > 0.0 else 0.0
         cph, sph = math.cos(obs[PHI]), math.sin(obs[PHI])
-        cth, sth = math.cos(obs[THETA]), math.sin(obs[THETA])
+        sth = math.sin(obs[THETA])
         cps, sps = math.cos(obs[PSI]), math.sin(obs[PSI])
         cs[S_DDE0] = ddxr - f_m * (cph * sth * cps + sph * sps)
         cs[S_DDE0 + 1] = ddyr - f_m * (cph * sth * sps - sph * cps)
