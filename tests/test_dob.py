@@ -225,9 +225,12 @@ def test_reaction_torque_in_the_yaw_model_leaves_the_observer_little_to_explain(
     spin-up reaction torque Im dOmega/dt (model/aero.py) of its lagged speeds:
     in a disturbance-free flight whose yaw follows sin t from the ground (the
     physical plant has that torque), the yaw estimate it must explain falls
-    to a fraction of the estimate without the term."""
+    to a fraction of the estimate without the term.  The law's own take-off
+    (``takeoff = false``): the take-off supervisor logs no estimate while it
+    flies (docs/claims-config.md)."""
     def peak(reaction):
         sc = load("claims-nominal", sets=["duration=1.0", 'estimator.name="dob"',
+                                          "controller.takeoff=false",
                                           f"estimator.reaction={str(reaction).lower()}"])
         d = simulate(sc)[0].data
         return float(np.abs(d["dhat_psi"].to_numpy()).max())
