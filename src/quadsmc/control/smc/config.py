@@ -84,7 +84,43 @@ OPTION_PRESETS["claims"] = {
     "mass_scaling": {"floor": 0.165, "knee": 0.8797, "xy": True},
     "torque_cap": 0.9, "filter_wn": 54.1421, "yaw_reaction": 0.6045,
 }
-_OFFABLE = ("options", "liftoff", "mass", "mass_scaling", "antiwindup", "torque_cap", "prefilter")
+_OFFABLE = ("options", "liftoff", "mass", "mass_scaling", "antiwindup", "torque_cap", "prefilter",
+            "takeoff")
+
+
+class Takeoff(_Options):
+    """The time-optimal take-off in front of the law (asmc-claims only;
+    control/smc/takeoff.py, docs/claims-config.md "How C3 is met"): full
+    collective, a coast near free fall pre-tilted for the horizontal catch, a
+    flare, then the hand-over.  Defaults: the values of the seeded search of
+    docs/claims-config.md (kept as found)."""
+
+    coast: float = Field(0.1031, gt=0, lt=1, allow_inf_nan=False,
+                         description="coast thrust [fraction of the believed hover thrust]")
+    floor: float = Field(0.03, gt=0, lt=1, allow_inf_nan=False,
+                         description="lowest coast thrust of the guidance [fraction]")
+    aim: NonNegF = Field(0.0033, description="apex aim below the z set-point [m]")
+    k_psi: PosF = Field(33.785, description="yaw law's position gain [1/s]")
+    w_att: PosF = Field(18.9471, description="roll/pitch natural frequency [rad/s]")
+    check: PosF = Field(0.008, description="mass check: how long the wrapped law flies "
+                                           "first, on the ground [s]")
+    tol: PosF = Field(0.1, description="mass check: allowed error of the climb speed "
+                                       "against the believed mass's, relative (plus tol_v)")
+    tol_v: PosF = Field(0.003, description="mass check: allowed error of the climb speed, "
+                                           "absolute [m/s]")
+    min_climb: PosF = Field(0.3, description="shortest climb flown [m]; a smaller one, or a "
+                                             "start not at rest on the ground: the law alone")
+    flare: PosF = Field(4.5202, description="flare length before the hand-over [motor time "
+                                            "constants]")
+    xy_rate: NonNegF = Field(5.8475, description="after the take-off: the x/y prefilter rate "
+                                                 "[rad/s] (0: the law's)")
+    torque_cap: NonNegF = Field(0.9512, description="after the take-off: the torque cap (0: "
+                                                    "the law's)")
+    hold_integral: NonNegF = Field(0.8, description="after the take-off: the x/y integrals "
+                                                    "held at 0 for this long [s]")
+    pre_tilt: NonNegF = Field(1.1596, description="pre-tilt in the coast: share of the "
+                                                  "catch's initial acceleration (0: level)")
+    pre_tilt_max: PosF = Field(0.8396, description="pre-tilt limit [rad]")
 
 
 class SlidingModeParams(BaseModel):
@@ -284,11 +320,34 @@ class DobASMC(PhysicalASMC):
 class ClaimsASMC(DobASMC):
     """The claims configuration (docs/claims-config.md): dob-asmc with the gains
     and options "claims" (the yaw command shaped for the rotors' reaction
-    torque) and an observer that models that torque; one gain set for the
-    nominal, wind and mass scenarios."""
+    torque), an observer that models that torque, and the time-optimal
+    take-off in front of it; one gain set for the nominal, wind and mass
+    scenarios."""
 
     name: Literal["asmc-claims"] = "asmc-claims"
     gains: str = Field("claims", description="gain preset")
     options: Literal["physical", "claims"] | None = Field("claims", description="named "
                                                                              "option preset")
+    takeoff: Takeoff | None = Field(Takeoff(), description="the time-optimal take-off "
+                                                           "(false: off)")
+
+
+def pack_claims(p: ClaimsASMC, model: Airframe) -> np.ndarray:
+    """The parameter vector of asmc-claims (``takeoff.TAKEOFF_PARAMS``): the
+    family's, then the take-off's (zeros when off)."""
+    from .takeoff import (C_TO_AIM, C_TO_CHECK, C_TO_COAST, C_TO_FLARE, C_TO_FLOOR,
+                          C_TO_KPSI, C_TO_MIN, C_TO_ON, C_TO_PRE, C_TO_PRE_MAX, C_TO_TCAP,
+                          C_TO_TINT, C_TO_TOL, C_TO_TOLV, C_TO_WATT, C_TO_XY, TAKEOFF_PARAMS)
+    C = np.zeros(TAKEOFF_PARAMS.size)
+    C[:PARAMS.size] = pack_sliding_mode(p, model)
+    to = p.takeoff
+    if to is not None:
+        C[C_TO_ON] = 1.0
+        C[C_TO_COAST], C[C_TO_FLOOR], C[C_TO_AIM] = to.coast, to.floor, to.aim
+        C[C_TO_KPSI], C[C_TO_WATT] = to.k_psi, to.w_att
+        C[C_TO_CHECK], C[C_TO_TOL], C[C_TO_MIN] = to.check, to.tol, to.min_climb
+        C[C_TO_FLARE] = to.flare
+        C[C_TO_XY], C[C_TO_TCAP], C[C_TO_TINT] = to.xy_rate, to.torque_cap, to.hold_integral
+        C[C_TO_PRE], C[C_TO_PRE_MAX], C[C_TO_TOLV] = to.pre_tilt, to.pre_tilt_max, to.tol_v
+    return C
 
