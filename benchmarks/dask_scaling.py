@@ -135,6 +135,7 @@ def run(cases: int = 10_000, duration: float = 5.0, workers: int = 2, chunk: int
     t_start = time.perf_counter()
     sets = [f"duration={float(duration)!r}"]
     small = max(1, cases // 10)          # planning's per-case slope: two sizes
+    plan_sweep(SCENARIO, sets=sets, monte_carlo=small, seed=0)      # imports, caches
     t0 = time.perf_counter()
     plan_sweep(SCENARIO, sets=sets, monte_carlo=small, seed=0)
     small_s = time.perf_counter() - t0
