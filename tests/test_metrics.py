@@ -274,8 +274,7 @@ def test_block_rows_are_bit_identical_to_flights_alone():
     rng = np.random.default_rng(7)
     k, n = 9, 1003
     t = np.cumsum(rng.uniform(0.5e-2, 1.5e-2, n))
-    cols = sorted({c for spec in M.FLIGHT_CHANNELS.values() for c in spec if c})
-    block = {c: rng.standard_normal((k, n)) * 10 ** rng.uniform(-3, 3) for c in cols}
+    block = {c: rng.standard_normal((k, n)) * 10 ** rng.uniform(-3, 3) for c in M.FLIGHT_COLUMNS}
     block["z_ref"][:] = 1.0                                   # a step channel
     block["z"] = (1.0 - np.exp(-t / rng.uniform(0.2, 2.0, (k, 1)))
                   + 1e-4 * rng.standard_normal((k, n)))       # settles within 2 %

@@ -325,6 +325,9 @@ FLIGHT_CHANNELS = {
 }
 
 
+#: every log column the flight metrics read
+FLIGHT_COLUMNS = tuple(sorted({c for spec in FLIGHT_CHANNELS.values() for c in spec if c}))
+
 STEP_METRICS = ("settling_time", "overshoot", "rise_time")
 
 
@@ -392,7 +395,6 @@ def flight_metrics(df, band: float = 0.02, t_from: float = 1.0) -> dict[str, dic
     t = df["t"].to_numpy()
     if len(t) < 2:
         return {}
-    cols = {c for spec in FLIGHT_CHANNELS.values() for c in spec if c}
-    rows = flight_metrics_rows(t, {c: df[c].to_numpy(dtype=float)[None, :] for c in cols},
+    rows = flight_metrics_rows(t, {c: df[c].to_numpy(dtype=float)[None, :] for c in FLIGHT_COLUMNS},
                                band=band, t_from=t_from)
     return {ch: {k: float(v[0]) for k, v in m.items()} for ch, m in rows.items()}

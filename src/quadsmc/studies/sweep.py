@@ -286,6 +286,9 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
     value is built."""
     from ..disturbance import StepDisturbance
     from ..params import A_IXX, A_IYY, A_IZZ, A_M
+    # (case column, airframe field, kernel slot, draw) of the Monte Carlo plant
+    mc_plant = tuple(zip(PLANT_COLUMNS, ("m", "Ixx", "Iyy", "Izz"), (A_M, A_IXX, A_IYY, A_IZZ),
+                         ("mc_mass_factor", "mc_Ixx_factor", "mc_Iyy_factor", "mc_Izz_factor")))
     from ..scenarios.schema import apply_overrides, load, validate
     from ..scenarios.build import build_batch
     from ..sim.runner import Batch
@@ -398,10 +401,8 @@ def plan_sweep(scenario: str, sets: list[str] | None = None, mode: str | None = 
                                    f"{err}") from None
             P[rows] = af.to_array()
             if draws is not None:
-                for col, f, slot in zip(PLANT_COLUMNS, ("m", "Ixx", "Iyy", "Izz"),
-                                        (A_M, A_IXX, A_IYY, A_IZZ)):
-                    plants[col][rows] = P[rows, slot] = (
-                        getattr(af, f) * draws[f"mc_{'mass' if f == 'm' else f}_factor"][rows])
+                for col, f, slot, factor in mc_plant:
+                    plants[col][rows] = P[rows, slot] = getattr(af, f) * draws[factor][rows]
         if draws is not None:
             cases.update(plants)
     wind = cases["wind"] if wind_ax is not None else (
@@ -476,7 +477,7 @@ def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
     (:func:`quadsmc.status.flight_status_rows`,
     :func:`quadsmc.metrics.flight_metrics_rows`): each case's figures are
     bit-identical to those of its flight judged alone."""
-    from ..metrics import FLIGHT_CHANNELS, flight_metrics_rows
+    from ..metrics import FLIGHT_COLUMNS, flight_metrics_rows
     from ..params import A_WMAX
     from ..sim.layout import STATUS_NAMES
     from ..sim.runner import run_batch
@@ -485,8 +486,7 @@ def run_chunk(plan: Plan, idx: np.ndarray) -> pd.DataFrame:
     b = chunk_batch(plan, idx)
     rows, status, n_valid = run_batch(b, log=True)
     col = {c: i for i, c in enumerate(b.columns)}
-    wanted = sorted({c for spec in FLIGHT_CHANNELS.values() for c in spec if c}
-                    | {"saturated", "w1", "w2", "w3", "w4"})
+    wanted = FLIGHT_COLUMNS + ("saturated", "w1", "w2", "w3", "w4")
     n_valid = np.asarray(n_valid, dtype=np.int64)
     combos = plan.combo_of_case[idx]
     keys = {}
